@@ -115,6 +115,7 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
         let mean = 1.0 / (alpha_i * alpha_i) as f64;
         return PairTerm { w: t.w * mean, g: t.g * mean, ..Default::default() };
     }
+    let hydrostatic = ghat != DVec2::ZERO;
     for ok in fictitious_offsets(alpha_i, s_f) {
         let xk = xi + ok;
         for om in fictitious_offsets(alpha_j, s_f) {
@@ -125,8 +126,10 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
                 let gr = r * (w / r2);
                 t.w += w;
                 t.g += gr;
-                t.h += gr * (ghat.dot(ok) + ghat.dot(om));
-                t.hm += gr * ghat.dot(om);
+                if hydrostatic {
+                    t.h += gr * (ghat.dot(ok) + ghat.dot(om));
+                    t.hm += gr * ghat.dot(om);
+                }
             }
         }
     }
