@@ -4,7 +4,9 @@
 //! within 3 % of `rho g h` (the hydrostatic law, h = 0.18 m below the initial surface); no fluid
 //! particle leaves the tank; the free surface (a 4-column gauge, `probes::surface_level`) stays
 //! within one spacing of its initial level at x = 0.1, 0.2 and 0.3 m, sampled every 50 steps
-//! (`validation::still_water`, shared with `cargo xtask choices`).
+//! (`validation::still_water`, shared with `cargo xtask choices`). Issue 4: the scene's wave
+//! gauges (`Probe::Gauge`, the free-surface probe of the landslide) read the still level within
+//! one spacing at every sample.
 
 mod common;
 
@@ -39,8 +41,32 @@ fn still_water(name: &str) {
         f.momentum.x,
         f.momentum.y
     );
-    assert!(f.late_samples >= 40, "{} samples in the last 0.5 s", f.late_samples);
+    assert!(
+        f.late_samples >= 40,
+        "{} samples in the last 0.5 s",
+        f.late_samples
+    );
     assert!(err.abs() < 0.03, "hydrostatic error {:.2} %", 100.0 * err);
-    assert_eq!(f.worst_escape_m, 0.0, "a fluid particle left the tank by {} m", f.worst_escape_m);
-    assert!(f.worst_level_m < l0, "free surface moved {:.2} spacings", f.worst_level_m / l0);
+    assert_eq!(
+        f.worst_escape_m, 0.0,
+        "a fluid particle left the tank by {} m",
+        f.worst_escape_m
+    );
+    assert!(
+        f.worst_level_m < l0,
+        "free surface moved {:.2} spacings",
+        f.worst_level_m / l0
+    );
+    let gauge = f
+        .worst_gauge_m
+        .expect("the still-water scenes have wave gauges");
+    println!(
+        "{name}: wave gauges within {:.2} l0 of the still level",
+        gauge / l0
+    );
+    assert!(
+        gauge < l0,
+        "a wave gauge read {:.2} spacings from the still level",
+        gauge / l0
+    );
 }

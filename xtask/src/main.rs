@@ -8,9 +8,13 @@
 //!   spacing against Martin & Moyce (1952) and Koshizuka & Oka (1996): RMS of `Z` for
 //!   `T <= 3`. Writes the paper-resolution front to `docs/validation/dam_break_front.csv`.
 //! - `choices`: the open numerical choices measured side by side (docs/method-choices.md).
+//! - `landslide`: the submarine landslide, single against multi-resolution, with two
+//!   single-resolution runs as the yardstick of numerical noise; profile differences and event
+//!   times (docs/validation/landslide.md).
 
 mod bench;
 mod choices;
+mod landslide;
 mod validate;
 
 use std::path::PathBuf;
@@ -18,7 +22,10 @@ use std::process::ExitCode;
 
 /// The repository root (the parent of this crate).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the repository").to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the repository")
+        .to_path_buf()
 }
 
 fn main() -> ExitCode {
@@ -28,7 +35,8 @@ fn main() -> ExitCode {
         Some("bench-mr") => bench::run_mr(&args[1..]),
         Some("validate") => validate::run(&args[1..]),
         Some("choices") => choices::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices>".to_string()),
+        Some("landslide") => landslide::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide>".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

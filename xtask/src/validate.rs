@@ -25,12 +25,17 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
     let read = |name: &str| -> Result<Vec<(f64, f64)>, String> {
-        read_xy_csv(&std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?)
+        read_xy_csv(
+            &std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?,
+        )
     };
     let mm = read("martin_moyce_1952_n2_2_front.csv")?;
     let ko = read("koshizuka_oka_1996_front_experiment.csv")?;
     println!("dam break surge front, RMS of Z = x/a over the data points with T <= {T_MAX}");
-    println!("{:>10} {:>10} {:>8} {:>9} {:>14} {:>14}", "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O");
+    println!(
+        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14}",
+        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O"
+    );
     for factor in [4.0, 2.0, 1.0] {
         let mut s = scene.clone();
         s.numerics.spacing_m *= factor;
@@ -66,7 +71,10 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     // front at the same resolution.
     let mr = Scene::load(&root.join("scenes/dam_break_mr.ron")).map_err(|e| e.to_string())?;
     println!("\ndam_break_mr (alpha = 2) against dam_break at the same spacing:");
-    println!("{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>16}", "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "max |Z_MR-Z_SR|");
+    println!(
+        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>16}",
+        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "max |Z_MR-Z_SR|"
+    );
     for factor in [2.0, 1.0] {
         let (mut s_mr, mut s_sr) = (mr.clone(), scene.clone());
         s_mr.numerics.spacing_m *= factor;
@@ -77,7 +85,11 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let zt = front_dimensionless(&front, A, G);
         let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-        let dev = front.iter().zip(&front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+        let dev = front
+            .iter()
+            .zip(&front_sr)
+            .map(|((_, a), (_, b))| (a - b).abs() / A)
+            .fold(0.0, f64::max);
         println!(
             "{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}",
             s_mr.numerics.spacing_m * 1e3,

@@ -7,10 +7,21 @@ fn main() {
     let every: u64 = args.get(3).map_or(500, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, 2).unwrap();
     while sim.time() < until {
-        if let Err(b) = sim.step() { println!("{b}"); break; }
+        if let Err(b) = sim.step() {
+            println!("{b}");
+            break;
+        }
         if sim.steps().is_multiple_of(every) {
             let s = sim.stats();
-            println!("t={:.4} step={} umax={:.4} n/n0=[{:.4},{:.4}] pmax={:.1}", sim.time(), sim.steps(), s.max_speed, s.min_n_ratio, s.max_n_ratio, s.max_pressure);
+            println!(
+                "t={:.4} step={} umax={:.4} n/n0=[{:.4},{:.4}] pmax={:.1}",
+                sim.time(),
+                sim.steps(),
+                s.max_speed,
+                s.min_n_ratio,
+                s.max_n_ratio,
+                s.max_pressure
+            );
         }
     }
 }

@@ -16,12 +16,24 @@ fn main() {
     let n0 = sim.params().n0;
     let t = sim.world().resource::<ParticleTable>();
     let only: Option<u8> = args.get(4).map(|s| s.parse().unwrap());
-    let mut v: Vec<usize> = (0..t.len()).filter(|&i| t.role[i] == mrmps_engine::components::Role::Fluid && only.is_none_or(|l| t.level[i] == l)).collect();
+    let mut v: Vec<usize> = (0..t.len())
+        .filter(|&i| {
+            t.role[i] == mrmps_engine::components::Role::Fluid
+                && only.is_none_or(|l| t.level[i] == l)
+        })
+        .collect();
     v.sort_by(|a, b| t.vel[*b].length().total_cmp(&t.vel[*a].length()));
     for &i in v.iter().take(count) {
         println!(
             "level {} x=({:.4},{:.4}) u=({:+.3},{:+.3}) p={:.0} n/n0={:.4} fs={}",
-            t.level[i], t.pos[i].x, t.pos[i].y, t.vel[i].x, t.vel[i].y, t.p[i], t.n[i] / n0, t.free_surface[i]
+            t.level[i],
+            t.pos[i].x,
+            t.pos[i].y,
+            t.vel[i].x,
+            t.vel[i].y,
+            t.p[i],
+            t.n[i] / n0,
+            t.free_surface[i]
         );
     }
 }

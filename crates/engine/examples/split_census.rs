@@ -1,7 +1,12 @@
 //! Counts the coarse particles of a multi-resolution scene by route after a number of steps
 //! (split, blended, unsplit) and the pair-list entries per particle of each kind (a debugging
 //! aid for the cost of the interface): `split_census SCENE STEPS`.
-use mrmps_engine::{Simulation, components::Role, neighbours::{BLOCK, PairList, ParticleTable}, scene::Scene};
+use mrmps_engine::{
+    Simulation,
+    components::Role,
+    neighbours::{BLOCK, PairList, ParticleTable},
+    scene::Scene,
+};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
@@ -33,7 +38,18 @@ fn main() {
         c[kind].0 += 1;
         c[kind].1 += entries;
     }
-    for (name, (n, e)) in ["finest level", "coarse, unsplit", "coarse, blended", "coarse, split"].iter().zip(c) {
-        println!("{name:>16}: {n:>6} particles, {:.1} pairs each", e as f64 / n.max(1) as f64);
+    for (name, (n, e)) in [
+        "finest level",
+        "coarse, unsplit",
+        "coarse, blended",
+        "coarse, split",
+    ]
+    .iter()
+    .zip(c)
+    {
+        println!(
+            "{name:>16}: {n:>6} particles, {:.1} pairs each",
+            e as f64 / n.max(1) as f64
+        );
     }
 }

@@ -19,5 +19,10 @@ fn main() {
             x.to_bits().hash(&mut h);
         }
     }
-    println!("{:016x} after {} steps, t = {}", h.finish(), sim.steps(), sim.time());
+    println!(
+        "{:016x} after {} steps, t = {}",
+        h.finish(),
+        sim.steps(),
+        sim.time()
+    );
 }

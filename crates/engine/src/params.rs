@@ -1,7 +1,10 @@
 //! Resources: the method's parameters, the clock and the domain.
 
 use crate::kernel::lattice_constants;
-use crate::scene::{CoarseSplit, Collision, FictitiousPressure, InterfaceForces, MAX_LEVELS, NegativePressure, PressureGradientForm, Scene};
+use crate::scene::{
+    CoarseSplit, Collision, FictitiousPressure, InterfaceForces, MAX_LEVELS, NegativePressure,
+    PressureGradientForm, Scene,
+};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -82,7 +85,13 @@ impl MpsParams {
             interface_forces: n.interface_forces,
             coarse_split: n.coarse_split,
             levels: scene.levels.len() + 1,
-            spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
+            spacing_ratio: std::array::from_fn(|k| {
+                if k <= scene.levels.len() {
+                    scene.spacing_ratio(k as u8)
+                } else {
+                    0
+                }
+            }),
         }
     }
 
@@ -94,7 +103,15 @@ impl MpsParams {
 
     /// Kernel radius of every level, m, finest first.
     pub fn kernel_radii(&self) -> Vec<f64> {
-        (0..self.levels).map(|k| if k == 0 { self.re } else { self.spacing(k as u8) * self.re / self.l0 }).collect()
+        (0..self.levels)
+            .map(|k| {
+                if k == 0 {
+                    self.re
+                } else {
+                    self.spacing(k as u8) * self.re / self.l0
+                }
+            })
+            .collect()
     }
 
     /// Gravity at time `t`: full after the ramp, `g (1 - cos(pi t / T)) / 2` during it (smooth,
@@ -137,6 +154,8 @@ pub struct Domain {
     pub min: DVec2,
     /// Upper-right corner, m.
     pub max: DVec2,
+    /// The tank's slope, if it has one (for the run-up probe).
+    pub slope: Option<crate::scene::Slope>,
 }
 
 impl Domain {

@@ -4,7 +4,7 @@
 use crate::components::Role;
 use crate::kernel::weight;
 use crate::neighbours::{CellGrid, PairList, ParticleTable};
-use crate::params::{MpsParams, SimClock};
+use crate::params::{Domain, MpsParams, SimClock};
 use crate::scene::Probe;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -16,6 +16,10 @@ pub struct ProbeChannel {
     pub probe: Probe,
     /// `(t_s, value)` pairs not yet drained.
     pub pending: Vec<(f64, f64)>,
+    /// Profiles taken and not yet drained: `(requested time, (x_m, eta_m) points)`.
+    pub profiles: Vec<(f64, Vec<(f64, f64)>)>,
+    /// Index of the next profile time due.
+    pub next_profile: usize,
 }
 
 impl ProbeChannel {
@@ -24,6 +28,9 @@ impl ProbeChannel {
         match self.probe {
             Probe::SurgeFront { .. } => "t_s,x_m",
             Probe::Pressure { .. } => "t_s,p_pa",
+            Probe::Gauge { .. } => "t_s,eta_m",
+            Probe::Runup { .. } => "t_s,y_m",
+            Probe::Profile { .. } => "x_m,eta_m",
         }
     }
 }
@@ -43,7 +50,15 @@ impl Probes {
     /// Probes of a scene, first due at `t = 0`.
     pub fn new(probes: &[Probe], every: f64) -> Self {
         Self {
-            channels: probes.iter().map(|p| ProbeChannel { probe: p.clone(), pending: Vec::new() }).collect(),
+            channels: probes
+                .iter()
+                .map(|p| ProbeChannel {
+                    probe: p.clone(),
+                    pending: Vec::new(),
+                    profiles: Vec::new(),
+                    next_profile: 0,
+                })
+                .collect(),
             every,
             next_due: 0.0,
         }
@@ -52,7 +67,50 @@ impl Probes {
 
 /// Whether the probes are due at the current time (run condition of [`sample_probes`]).
 pub fn probes_due(probes: Res<Probes>, clock: Res<SimClock>) -> bool {
-    !probes.channels.is_empty() && clock.time + 1e-12 >= probes.next_due
+    probes
+        .channels
+        .iter()
+        .any(|c| !matches!(c.probe, Probe::Profile { .. }))
+        && clock.time + 1e-12 >= probes.next_due
+}
+
+/// Takes the profiles whose time has come (at the first step end at or after it).
+pub fn sample_profiles(
+    params: Res<MpsParams>,
+    clock: Res<SimClock>,
+    table: Res<ParticleTable>,
+    mut probes: ResMut<Probes>,
+) {
+    for ch in probes.channels.iter_mut() {
+        let Probe::Profile {
+            x_min_m,
+            x_max_m,
+            step_m,
+            times_s,
+            still_level_m,
+            window_m,
+            ..
+        } = &ch.probe
+        else {
+            continue;
+        };
+        while ch.next_profile < times_s.len() && clock.time + 1e-12 >= times_s[ch.next_profile] {
+            let step = step_m.unwrap_or(params.l0);
+            let window = window_m.unwrap_or(4.0 * params.l0);
+            let count = ((x_max_m - x_min_m) / step + 1e-9).floor() as usize + 1;
+            let points = (0..count)
+                .map(|k| {
+                    let x = x_min_m + k as f64 * step;
+                    (
+                        x,
+                        surface_elevation(&table, &params, x, window) - still_level_m,
+                    )
+                })
+                .collect();
+            ch.profiles.push((times_s[ch.next_profile], points));
+            ch.next_profile += 1;
+        }
+    }
 }
 
 /// Samples every probe.
@@ -62,15 +120,30 @@ pub fn sample_probes(
     table: Res<ParticleTable>,
     pairs: Res<PairList>,
     grid: Res<CellGrid>,
+    domain: Res<Domain>,
     mut probes: ResMut<Probes>,
 ) {
     let t = clock.time;
     for ch in probes.channels.iter_mut() {
         let v = match &ch.probe {
             Probe::SurgeFront { .. } => surge_front(&table, &pairs, &params),
-            Probe::Pressure { at_m, radius_m, .. } => {
-                pressure_at(&table, &grid, DVec2::new(at_m.0, at_m.1), radius_m.unwrap_or(params.re))
+            Probe::Pressure { at_m, radius_m, .. } => pressure_at(
+                &table,
+                &grid,
+                DVec2::new(at_m.0, at_m.1),
+                radius_m.unwrap_or(params.re),
+            ),
+            Probe::Gauge {
+                x_m,
+                still_level_m,
+                window_m,
+                ..
+            } => {
+                surface_elevation(&table, &params, *x_m, window_m.unwrap_or(4.0 * params.l0))
+                    - still_level_m
             }
+            Probe::Runup { .. } => runup(&table, &params, &domain),
+            Probe::Profile { .. } => continue,
         };
         ch.pending.push((t, v));
     }
@@ -119,7 +192,9 @@ pub fn surge_front(table: &ParticleTable, pairs: &PairList, params: &MpsParams) 
             front[r] = front[r].max(table.pos[i].x + 0.5 * params.spacing(table.level[i]));
         }
     }
-    let best = (0..n).filter(|&r| size[r] > 0).max_by(|&a, &b| size[a].cmp(&size[b]).then(b.cmp(&a)));
+    let best = (0..n)
+        .filter(|&r| size[r] > 0)
+        .max_by(|&a, &b| size[a].cmp(&size[b]).then(b.cmp(&a)));
     best.map_or(f64::NAN, |r| front[r])
 }
 
@@ -163,5 +238,54 @@ pub fn surface_level(table: &ParticleTable, params: &MpsParams, x: f64, columns:
             *t = t.max(p.y + 0.5 * params.spacing(table.level[k]));
         }
     }
-    top.iter().map(|t| if t.is_finite() { *t } else { 0.0 }).sum::<f64>() / columns as f64
+    top.iter()
+        .map(|t| if t.is_finite() { *t } else { 0.0 })
+        .sum::<f64>()
+        / columns as f64
+}
+
+/// Free-surface elevation at `x`, m (NaN where the window is dry): the window `window` wide
+/// centred on `x` is cut into columns of width `l0`; each column with fluid gives the top edge
+/// (`y + s/2`, `s` the particle's spacing) of its highest fluid particle, and the wet columns
+/// are averaged. The highest particle, rather than an `n/n0` contour, because on the free
+/// surface `n/n0` drops over one spacing anyway and the top particle is what a plot of the
+/// particles shows; averaging a few columns reads the surface rather than single particles.
+/// A drop thrown above the surface counts where it is.
+pub fn surface_elevation(table: &ParticleTable, params: &MpsParams, x: f64, window: f64) -> f64 {
+    let l0 = params.l0;
+    let columns = ((window / l0).round() as usize).max(1);
+    let left = x - 0.5 * columns as f64 * l0;
+    let mut top = vec![f64::NEG_INFINITY; columns];
+    for (k, (p, role)) in table.pos.iter().zip(&table.role).enumerate() {
+        if *role != Role::Fluid {
+            continue;
+        }
+        let c = ((p.x - left) / l0).floor();
+        if c >= 0.0 && (c as usize) < columns {
+            let t = &mut top[c as usize];
+            *t = t.max(p.y + 0.5 * params.spacing(table.level[k]));
+        }
+    }
+    let wet: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if wet.is_empty() {
+        f64::NAN
+    } else {
+        wet.iter().sum::<f64>() / wet.len() as f64
+    }
+}
+
+/// Height of the highest fluid particle within `1.5 l0` of the slope's face, m (NaN without a
+/// slope or when none is that close).
+pub fn runup(table: &ParticleTable, params: &MpsParams, domain: &Domain) -> f64 {
+    let Some(slope) = domain.slope else {
+        return f64::NAN;
+    };
+    let mut best = f64::NAN;
+    for (p, role) in table.pos.iter().zip(&table.role) {
+        if *role == Role::Fluid && slope.depth_below(p.x, p.y) > -1.5 * params.l0 && !(p.y <= best)
+        {
+            best = p.y;
+        }
+    }
+    best
 }

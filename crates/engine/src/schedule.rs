@@ -13,8 +13,8 @@
 //! 7. **Correction and integration**: `u' = -dt/rho0 grad(P)`, `u^{n+1} = u* + u'`,
 //!    `r^{n+1} = r* + dt u'`; the collision model when the scene has it; results written
 //!    back to the components.
-//! 8. **Rigid motion**: prescribed motion of rigid bodies (issue 4; no system yet, so a scene
-//!    without a moving body runs none).
+//! 8. **Rigid motion**: prescribed motion of rigid bodies (Eq. 17 for the landslide), only when
+//!    the scene has a moving body.
 //! 9. **Diagnostics**: clock, next `dt`, health numbers and guards.
 //! 10. **Output**: probes, when due.
 //!
@@ -23,9 +23,10 @@
 
 use crate::diagnostics::{advance_clock, check_health};
 use crate::neighbours::{bin_particles, guard_skin};
-use crate::probes::{probes_due, sample_probes};
+use crate::probes::{probes_due, sample_probes, sample_profiles};
 use crate::systems::{
-    collision, correction, equation_of_state, free_surface, gravity, multi_resolution, number_density, pressure_gradient, viscosity,
+    collision, correction, equation_of_state, free_surface, gravity, multi_resolution,
+    number_density, pressure_gradient, rigid_motion, viscosity,
 };
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
@@ -107,6 +108,10 @@ pub struct Features {
     pub multi_resolution: bool,
     /// Multi-resolution pair forces are balanced between scales.
     pub balanced_interface_forces: bool,
+    /// The scene has a rigid body that moves.
+    pub moving_bodies: bool,
+    /// The scene has a free-surface profile probe.
+    pub profiles: bool,
 }
 
 fn chained_stages(schedule: &mut Schedule) {
@@ -131,13 +136,25 @@ pub fn step_schedule(features: Features) -> Schedule {
     chained_stages(&mut s);
     s.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
     if features.viscosity {
-        s.add_systems(viscosity::viscosity_eq5.in_set(MpsStep::Prediction).before(gravity::predict_with_gravity));
+        s.add_systems(
+            viscosity::viscosity_eq5
+                .in_set(MpsStep::Prediction)
+                .before(gravity::predict_with_gravity),
+        );
     }
-    s.add_systems((gravity::predict_with_gravity, guard_skin).chain().in_set(MpsStep::Prediction));
+    s.add_systems(
+        (gravity::predict_with_gravity, guard_skin)
+            .chain()
+            .in_set(MpsStep::Prediction),
+    );
     if features.multi_resolution {
         s.add_systems(multi_resolution::number_density_mr.in_set(MpsStep::NumberDensity));
         if features.balanced_interface_forces {
-            s.add_systems(multi_resolution::symmetrize_pair_forces.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
+            s.add_systems(
+                multi_resolution::symmetrize_pair_forces
+                    .in_set(MpsStep::NumberDensity)
+                    .after(multi_resolution::number_density_mr),
+            );
         }
     } else {
         s.add_systems(number_density::number_density_eq3.in_set(MpsStep::NumberDensity));
@@ -158,9 +175,23 @@ pub fn step_schedule(features: Features) -> Schedule {
                 .before(correction::write_back),
         );
     }
-    s.add_systems(correction::write_back.in_set(MpsStep::Correction).after(correction::pressure_correction));
-    s.add_systems((advance_clock, check_health).chain().in_set(MpsStep::Diagnostics));
+    s.add_systems(
+        correction::write_back
+            .in_set(MpsStep::Correction)
+            .after(correction::pressure_correction),
+    );
+    if features.moving_bodies {
+        s.add_systems(rigid_motion::prescribed_motion.in_set(MpsStep::RigidMotion));
+    }
+    s.add_systems(
+        (advance_clock, check_health)
+            .chain()
+            .in_set(MpsStep::Diagnostics),
+    );
     s.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
+    if features.profiles {
+        s.add_systems(sample_profiles.in_set(MpsStep::Output));
+    }
     s
 }
 
@@ -178,6 +209,7 @@ pub fn initial_schedule(features: Features) -> Schedule {
             equation_of_state::equation_of_state_eq7,
             correction::write_back,
             sample_probes.run_if(probes_due),
+            sample_profiles.run_if(move || features.profiles),
         )
             .chain(),
     );

@@ -5,10 +5,11 @@ use crate::diagnostics::{Blowup, Health, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
-use crate::scene::{InterfaceForces, Scene};
+use crate::scene::{InterfaceForces, Probe, Scene};
 use crate::schedule::{Features, MpsStep, initial_schedule, step_schedule};
 use crate::systems::collision::CollisionScratch;
 use crate::systems::multi_resolution::SelfTerms;
+use crate::systems::rigid_motion::RigidBodies;
 use crate::systems::viscosity::ViscousScratch;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
@@ -25,16 +26,29 @@ impl Simulation {
     /// Builds the particles of a validated `scene` and evaluates the initial state.
     /// `threads` is the size of the rayon pool that runs the pair loops (0: all cores).
     pub fn new(scene: &Scene, threads: usize) -> Result<Self, String> {
-        let particles = build::particles(scene);
-        let counts = RoleCounts::of(&particles);
+        let particles = build::fixed_particles(scene);
+        let bodies = build::body_particles(scene);
+        let counts = RoleCounts::of(&build::particles(scene));
         let params = MpsParams::from_scene(scene);
         let domain = build::domain(scene);
         let mut world = World::new();
         world.spawn_batch(particles);
+        world.spawn_batch(bodies);
+        world.insert_resource(RigidBodies {
+            bodies: scene
+                .bodies
+                .iter()
+                .map(|b| (b.name.clone(), b.motion))
+                .collect(),
+        });
         world.insert_resource(params);
         world.insert_resource(domain);
         world.insert_resource(CellGrid::for_domain(&domain, &params.kernel_radii()));
-        world.insert_resource(SimClock { time: 0.0, dt: params.time_step(0.0), step: 0 });
+        world.insert_resource(SimClock {
+            time: 0.0,
+            dt: params.time_step(0.0),
+            step: 0,
+        });
         world.insert_resource(Probes::new(&scene.probes, scene.output.every_s));
         world.init_resource::<ParticleTable>();
         world.init_resource::<PairList>();
@@ -52,7 +66,13 @@ impl Simulation {
             viscosity: params.nu > 0.0,
             collision: params.collision.is_some(),
             multi_resolution: params.levels > 1,
-            balanced_interface_forces: params.levels > 1 && params.interface_forces == InterfaceForces::Balanced,
+            balanced_interface_forces: params.levels > 1
+                && params.interface_forces == InterfaceForces::Balanced,
+            moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
+            profiles: scene
+                .probes
+                .iter()
+                .any(|p| matches!(p, Probe::Profile { .. })),
         };
         if features.multi_resolution {
             world.insert_resource(SelfTerms::new(params.re / params.l0));
@@ -60,7 +80,12 @@ impl Simulation {
         let mut init = initial_schedule(features);
         pool.install(|| init.run(&mut world));
         let step = step_schedule(features);
-        Ok(Self { world, step, pool, counts })
+        Ok(Self {
+            world,
+            step,
+            pool,
+            counts,
+        })
     }
 
     /// Advances one time step. On a blow-up the state is left as the bad step made it.
@@ -101,7 +126,11 @@ impl Simulation {
     /// Seconds spent in each stage so far, with the stage.
     pub fn stage_seconds(&self) -> Vec<(MpsStep, f64)> {
         let t = self.world.resource::<StageTimers>();
-        MpsStep::ALL.iter().copied().zip(t.seconds.iter().copied()).collect()
+        MpsStep::ALL
+            .iter()
+            .copied()
+            .zip(t.seconds.iter().copied())
+            .collect()
     }
 
     /// Health numbers of the last step.
@@ -120,6 +149,17 @@ impl Simulation {
         let mut out = Vec::new();
         for (k, ch) in probes.channels.iter_mut().enumerate() {
             out.extend(ch.pending.drain(..).map(|(t, v)| (k, t, v)));
+        }
+        out
+    }
+
+    /// Takes the free-surface profiles taken since the last call: `(probe index, requested
+    /// time, (x_m, eta_m) points)`.
+    pub fn drain_profiles(&mut self) -> Vec<(usize, f64, Vec<(f64, f64)>)> {
+        let mut probes = self.world.resource_mut::<Probes>();
+        let mut out = Vec::new();
+        for (k, ch) in probes.channels.iter_mut().enumerate() {
+            out.extend(ch.profiles.drain(..).map(|(t, v)| (k, t, v)));
         }
         out
     }

@@ -49,11 +49,16 @@ pub fn front_dimensionless(front: &[(f64, f64)], a: f64, g: f64) -> Vec<(f64, f6
 /// RMS of `Z_sim(T) - Z_data` over the data points with `T <= t_max`, the simulated series
 /// interpolated at the data's `T`. Also returns the number of points used. Points beyond the
 /// simulated range are an error (the run was too short).
-pub fn rms_against(sim: &[(f64, f64)], data: &[(f64, f64)], t_max: f64) -> Result<(f64, usize), String> {
+pub fn rms_against(
+    sim: &[(f64, f64)],
+    data: &[(f64, f64)],
+    t_max: f64,
+) -> Result<(f64, usize), String> {
     let mut sum = 0.0;
     let mut n = 0;
     for (t, z) in data.iter().filter(|(t, _)| *t <= t_max) {
-        let s = interpolate(sim, *t).ok_or_else(|| format!("T = {t} is outside the simulated series"))?;
+        let s = interpolate(sim, *t)
+            .ok_or_else(|| format!("T = {t} is outside the simulated series"))?;
         sum += (s - z).powi(2);
         n += 1;
     }
@@ -108,13 +113,25 @@ pub fn first_probe_series(scene: &Scene, threads: usize, until_s: f64) -> Result
     let mut sim = Simulation::new(scene, threads)?;
     let mut series = Vec::new();
     let start = std::time::Instant::now();
-    let mut take = |sim: &mut Simulation| series.extend(sim.drain_probe_samples().into_iter().filter(|s| s.0 == 0).map(|(_, t, v)| (t, v)));
+    let mut take = |sim: &mut Simulation| {
+        series.extend(
+            sim.drain_probe_samples()
+                .into_iter()
+                .filter(|s| s.0 == 0)
+                .map(|(_, t, v)| (t, v)),
+        )
+    };
     take(&mut sim);
     while sim.time() < until_s {
         sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
         take(&mut sim);
     }
-    Ok(ProbeRun { series, steps: sim.steps(), particles: sim.counts().total(), wall_s: start.elapsed().as_secs_f64() })
+    Ok(ProbeRun {
+        series,
+        steps: sim.steps(),
+        particles: sim.counts().total(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// The still-water figures (issue 2's bounds): the first probe (a pressure probe) against
@@ -131,6 +148,9 @@ pub struct StillWater {
     /// initial level at a quarter, half and three quarters of the tank, sampled every 50
     /// steps, m.
     pub worst_level_m: f64,
+    /// Largest `|eta|` read by the scene's wave gauges (`Probe::Gauge`), m; `None` without
+    /// gauges.
+    pub worst_gauge_m: Option<f64>,
     /// Largest distance of a fluid particle outside the tank's inner faces, m (0: none left).
     pub worst_escape_m: f64,
     /// Most fluid particles outside the tank's inner faces at one sample.
@@ -155,7 +175,10 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
     let width = scene.tank.width_m;
     let Some(Probe::Pressure { at_m, .. }) = scene.probes.first() else {
-        return Err(format!("{}: the first probe must be a pressure probe", scene.name));
+        return Err(format!(
+            "{}: the first probe must be a pressure probe",
+            scene.name
+        ));
     };
     let g = -scene.numerics.gravity_m_s2.1;
     let rho_g_h = scene.numerics.density_kg_m3 * g * (depth - at_m.1);
@@ -163,6 +186,12 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let end = scene.end_time_s;
     let mut late = Vec::new();
     let (mut level, mut escape, mut outside, mut speed) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    let is_gauge: Vec<bool> = scene
+        .probes
+        .iter()
+        .map(|p| matches!(p, Probe::Gauge { .. }))
+        .collect();
+    let mut gauge: Option<f64> = None;
     while sim.time() < end - 1e-12 {
         sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
         if sim.time() > 1.0 {
@@ -171,6 +200,14 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
         for (k, t, p) in sim.drain_probe_samples() {
             if k == 0 && t >= end - 0.5 - 1e-9 {
                 late.push(p);
+            }
+            if is_gauge[k] {
+                // A dry gauge (NaN) is as bad as it gets.
+                gauge = Some(if p.is_finite() {
+                    gauge.unwrap_or(0.0).max(p.abs())
+                } else {
+                    f64::INFINITY
+                });
             }
         }
         if sim.steps().is_multiple_of(50) {
@@ -193,16 +230,161 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     }
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
-    let momentum = (0..t.len()).filter(|&i| t.role[i] == Role::Fluid).map(|i| t.vel[i] * p.rho0 * p.spacing(t.level[i]).powi(2)).sum();
+    let momentum = (0..t.len())
+        .filter(|&i| t.role[i] == Role::Fluid)
+        .map(|i| t.vel[i] * p.rho0 * p.spacing(t.level[i]).powi(2))
+        .sum();
     Ok(StillWater {
         probe_mean_pa: late.iter().sum::<f64>() / late.len() as f64,
         rho_g_h_pa: rho_g_h,
         late_samples: late.len(),
         worst_level_m: level,
+        worst_gauge_m: gauge,
         worst_escape_m: escape,
         most_outside: outside,
         max_speed_after_1s: speed,
         final_max_speed: sim.stats().max_speed,
         momentum,
+    })
+}
+
+/// What the landslide comparison (issue 4) needs from one run.
+#[derive(Clone, Debug)]
+pub struct LandslideRun {
+    /// Every gauge's `(t_s, eta_m)` series, by probe name, in scene order.
+    pub gauges: Vec<(String, Vec<(f64, f64)>)>,
+    /// Every profile, `(requested time, (x_m, eta_m) points)`.
+    pub profiles: Vec<(f64, Vec<(f64, f64)>)>,
+    /// First output time at which the water strikes the part of the slope that the slide has
+    /// uncovered ([`landslide_run`] defines it), s; `None` if it never does.
+    pub strike_s: Option<f64>,
+    /// `(t_s, N/m)`: the pressure force on the slope's wall particles above the slide's upper
+    /// corner (`sum P l0` over them), at the output cadence.
+    pub slope_force: Vec<(f64, f64)>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Particles in the run.
+    pub particles: usize,
+    /// Wall time of the stepping, s.
+    pub wall_s: f64,
+}
+
+impl LandslideRun {
+    /// Time and height of the largest elevation of gauge `name` at or after `from_s`.
+    pub fn peak(&self, name: &str, from_s: f64) -> Option<(f64, f64)> {
+        let (_, series) = self.gauges.iter().find(|(n, _)| n == name)?;
+        series
+            .iter()
+            .copied()
+            .filter(|(t, e)| *t >= from_s - 1e-9 && e.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+/// Differences between two profiles taken at the same points: RMS and largest `|a - b|` over
+/// the points wet in both, and the `x` of the largest, m.
+pub fn profile_difference(a: &[(f64, f64)], b: &[(f64, f64)]) -> Result<(f64, f64, f64), String> {
+    if a.len() != b.len() {
+        return Err(format!("profiles of {} and {} points", a.len(), b.len()));
+    }
+    let d: Vec<(f64, f64)> = a
+        .iter()
+        .zip(b)
+        .filter(|(p, q)| p.1.is_finite() && q.1.is_finite())
+        .map(|(p, q)| (p.0, p.1 - q.1))
+        .collect();
+    if d.is_empty() {
+        return Err("no point is wet in both profiles".into());
+    }
+    let rms = (d.iter().map(|(_, v)| v * v).sum::<f64>() / d.len() as f64).sqrt();
+    let (x, worst) = d
+        .iter()
+        .copied()
+        .max_by(|p, q| p.1.abs().total_cmp(&q.1.abs()))
+        .unwrap();
+    Ok((rms, worst.abs(), x))
+}
+
+/// Runs a landslide scene (a slope and one moving body) to `until_s` and collects its gauges,
+/// profiles and the strike time. The strike: the slide uncovers the slope above its upper
+/// corner as it goes down, and a film of water one particle thick follows it down the face
+/// with no pressure (it is free surface); the water strikes the face when the pressure force on
+/// the face's wall particles more than two spacings above the corner first exceeds that of
+/// water two spacings deep on two spacings of face, `rho0 g (2 l0)^2` (24.5 N/m at the paper's
+/// 2.5 cm). The film alone stays under a third of that.
+pub fn landslide_run(scene: &Scene, threads: usize, until_s: f64) -> Result<LandslideRun, String> {
+    let slope = scene.tank.slope.ok_or("the scene has no slope")?;
+    let body = scene.bodies.first().ok_or("the scene has no body")?;
+    let l0 = scene.numerics.spacing_m;
+    // The body's upper corner on the face.
+    let corner = body
+        .vertices_m
+        .iter()
+        .filter(|v| slope.depth_below(v.0, v.1).abs() < 1e-6 * l0)
+        .map(|v| DVec2::new(v.0, v.1))
+        .max_by(|a, b| a.y.total_cmp(&b.y))
+        .ok_or("the body has no corner on the slope")?;
+    let names: Vec<Option<String>> = scene
+        .probes
+        .iter()
+        .map(|p| matches!(p, Probe::Gauge { .. }).then(|| p.name().to_string()))
+        .collect();
+    let mut gauges: Vec<(String, Vec<(f64, f64)>)> = names
+        .iter()
+        .flatten()
+        .map(|n| (n.clone(), Vec::new()))
+        .collect();
+    let mut profiles = Vec::new();
+    let mut strike = None;
+    let mut slope_force = Vec::new();
+    let g = (scene.numerics.gravity_m_s2.0.powi(2) + scene.numerics.gravity_m_s2.1.powi(2)).sqrt();
+    let threshold = scene.numerics.density_kg_m3 * g * (2.0 * l0) * (2.0 * l0);
+    let mut sim = Simulation::new(scene, threads)?;
+    let start = std::time::Instant::now();
+    let mut take =
+        |sim: &mut Simulation, strike: &mut Option<f64>, slope_force: &mut Vec<(f64, f64)>| {
+            let samples = sim.drain_probe_samples();
+            let sampled = !samples.is_empty();
+            for (k, t, v) in samples {
+                if let Some(name) = &names[k] {
+                    gauges
+                        .iter_mut()
+                        .find(|(n, _)| n == name)
+                        .unwrap()
+                        .1
+                        .push((t, v));
+                }
+            }
+            profiles.extend(sim.drain_profiles().into_iter().map(|(_, t, v)| (t, v)));
+            if sampled {
+                let c = corner + body.motion.kinematics().displacement(sim.time());
+                let t = sim.world().resource::<ParticleTable>();
+                let force: f64 = (0..t.len())
+                    .filter(|&i| {
+                        t.role[i] == Role::Wall
+                            && slope.depth_below(t.pos[i].x, t.pos[i].y) > 0.0
+                            && t.pos[i].y > c.y + 2.0 * l0
+                    })
+                    .map(|i| t.p[i] * l0)
+                    .sum();
+                slope_force.push((sim.time(), force));
+                if strike.is_none() && force > threshold {
+                    *strike = Some(sim.time());
+                }
+            }
+        };
+    take(&mut sim, &mut strike, &mut slope_force);
+    while sim.time() < until_s - 1e-12 {
+        sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
+        take(&mut sim, &mut strike, &mut slope_force);
+    }
+    Ok(LandslideRun {
+        gauges,
+        profiles,
+        strike_s: strike,
+        slope_force,
+        steps: sim.steps(),
+        particles: sim.counts().total(),
+        wall_s: start.elapsed().as_secs_f64(),
     })
 }

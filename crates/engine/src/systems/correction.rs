@@ -9,7 +9,11 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 /// Applies the pressure correction to fluid particles.
-pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut table: ResMut<ParticleTable>) {
+pub fn pressure_correction(
+    params: Res<MpsParams>,
+    clock: Res<SimClock>,
+    mut table: ResMut<ParticleTable>,
+) {
     let dt = clock.dt;
     let k = -dt / params.rho0;
     let t = &mut *table;
@@ -31,9 +35,22 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 /// free-surface flag). Walks the query in the order [`crate::neighbours::bin_particles`] read it.
 pub fn write_back(
     table: Res<ParticleTable>,
-    mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
+    mut particles: Query<(
+        Entity,
+        &mut Position,
+        &mut Velocity,
+        &mut Pressure,
+        &mut NumberDensity,
+        &mut FreeSurface,
+    )>,
 ) {
-    type Row<'a> = (Mut<'a, Position>, Mut<'a, Velocity>, Mut<'a, Pressure>, Mut<'a, NumberDensity>, Mut<'a, FreeSurface>);
+    type Row<'a> = (
+        Mut<'a, Position>,
+        Mut<'a, Velocity>,
+        Mut<'a, Pressure>,
+        Mut<'a, NumberDensity>,
+        Mut<'a, FreeSurface>,
+    );
     let copy = |s: usize, (mut x, mut u, mut p, mut n, mut fs): Row| {
         x.0 = table.pos[s];
         u.0 = table.vel[s];
@@ -44,7 +61,9 @@ pub fn write_back(
     let mut in_order = true;
     for (q, (e, x, u, p, n, fs)) in particles.iter_mut().enumerate() {
         match table.slot_of_query.get(q) {
-            Some(&slot) if table.entity[slot as usize] == e => copy(slot as usize, (x, u, p, n, fs)),
+            Some(&slot) if table.entity[slot as usize] == e => {
+                copy(slot as usize, (x, u, p, n, fs))
+            }
             _ => {
                 in_order = false;
                 break;

@@ -8,4 +8,5 @@ pub mod gravity;
 pub mod multi_resolution;
 pub mod number_density;
 pub mod pressure_gradient;
+pub mod rigid_motion;
 pub mod viscosity;

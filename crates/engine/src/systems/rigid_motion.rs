@@ -1,0 +1,164 @@
+//! Prescribed motion of rigid bodies (paper sec. 4.2, Eq. 17): every particle of a body is put
+//! at its rest position plus the body's displacement at the end of the step, with the body's
+//! velocity, so that the motion is exact at every step and nothing drifts.
+//!
+//! The kinematics is a small, swappable piece: [`Kinematics`] gives a displacement and a
+//! velocity for a time, and [`Motion`] (the scene's enum) picks one. A piston or a wave maker
+//! is one more implementation and one more variant of `Motion`.
+
+use crate::components::{Position, Velocity};
+use crate::params::SimClock;
+use crate::scene::{LandslideMotion, Motion};
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+
+/// A body's motion as a function of time since the start.
+pub trait Kinematics {
+    /// Displacement from the rest position at time `t`, m.
+    fn displacement(&self, t: f64) -> DVec2;
+    /// Velocity at time `t`, m/s.
+    fn velocity(&self, t: f64) -> DVec2;
+}
+
+impl LandslideMotion {
+    /// Direction scaled so that its vertical part is -1.
+    fn unit_drop(&self) -> DVec2 {
+        DVec2::new(self.direction.0, self.direction.1) / -self.direction.1
+    }
+
+    /// Vertical drop without the stop, m: `(c1/c2) ln cosh(c2 t)` in the acceleration phase
+    /// (the integral of Eq. 17), then the terminal speed.
+    fn free_drop(&self, t: f64) -> f64 {
+        let ta = self.accel_time_s;
+        let phase = |t: f64| self.c1_m_s / self.c2_per_s * (self.c2_per_s * t).cosh().ln();
+        if t <= ta {
+            phase(t.max(0.0))
+        } else {
+            phase(ta) + self.terminal_m_s * (t - ta)
+        }
+    }
+}
+
+impl Kinematics for LandslideMotion {
+    fn displacement(&self, t: f64) -> DVec2 {
+        self.unit_drop() * self.free_drop(t).min(self.stop_drop_m)
+    }
+
+    fn velocity(&self, t: f64) -> DVec2 {
+        if self.free_drop(t) >= self.stop_drop_m {
+            return DVec2::ZERO;
+        }
+        let v = if t <= self.accel_time_s {
+            self.c1_m_s * (self.c2_per_s * t.max(0.0)).tanh()
+        } else {
+            self.terminal_m_s
+        };
+        self.unit_drop() * v
+    }
+}
+
+/// No motion.
+pub struct Still;
+
+impl Kinematics for Still {
+    fn displacement(&self, _: f64) -> DVec2 {
+        DVec2::ZERO
+    }
+    fn velocity(&self, _: f64) -> DVec2 {
+        DVec2::ZERO
+    }
+}
+
+impl Motion {
+    /// The kinematics of this motion.
+    pub fn kinematics(&self) -> &dyn Kinematics {
+        match self {
+            Motion::Fixed => &Still,
+            Motion::Landslide(m) => m,
+        }
+    }
+
+    /// Whether it ever moves.
+    pub fn moves(&self) -> bool {
+        !matches!(self, Motion::Fixed)
+    }
+}
+
+/// Which body a particle belongs to and where it sits when the body is at rest.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct BodyMember {
+    /// Index into [`RigidBodies`].
+    pub body: u16,
+    /// Position at `t = 0`, m.
+    pub rest: DVec2,
+}
+
+/// The scene's rigid bodies: name and motion.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct RigidBodies {
+    /// In scene order.
+    pub bodies: Vec<(String, Motion)>,
+}
+
+/// Moves every body particle to its place at the end of the step (`t + dt`; the clock
+/// advances after this stage) with the body's velocity there.
+pub fn prescribed_motion(
+    clock: Res<SimClock>,
+    bodies: Res<RigidBodies>,
+    mut particles: Query<(&BodyMember, &mut Position, &mut Velocity)>,
+) {
+    let t = clock.time + clock.dt;
+    let now: Vec<(DVec2, DVec2)> = bodies
+        .bodies
+        .iter()
+        .map(|(_, m)| (m.kinematics().displacement(t), m.kinematics().velocity(t)))
+        .collect();
+    for (member, mut x, mut u) in particles.iter_mut() {
+        let (d, v) = now[member.body as usize];
+        x.0 = member.rest + d;
+        u.0 = v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_slide() -> LandslideMotion {
+        LandslideMotion {
+            c1_m_s: 0.86,
+            c2_per_s: (0.6f64 / 0.86).atanh() / 0.4,
+            accel_time_s: 0.4,
+            terminal_m_s: 0.6,
+            direction: (-1.0, -1.0),
+            stop_drop_m: 0.5,
+        }
+    }
+
+    #[test]
+    fn landslide_displacement_integrates_its_velocity() {
+        // Trapezoidal integration of the velocity with 1e-5 s steps matches the closed-form
+        // displacement through the acceleration phase, the terminal phase and the stop, to
+        // 1e-5 m: the step in which the body stops is integrated as if it moved on for part of
+        // it (at most 0.6 m/s x 1e-5 s along each axis); elsewhere the error is 1e-12.
+        let m = paper_slide();
+        let dt = 1e-5;
+        let mut x = DVec2::ZERO;
+        let mut t = 0.0;
+        while t < 1.5 {
+            x += 0.5 * dt * (m.velocity(t) + m.velocity(t + dt));
+            t += dt;
+            if (x - m.displacement(t)).length() > 1e-5 {
+                panic!("t = {t}: integrated {x}, closed form {}", m.displacement(t));
+            }
+        }
+        // The reconstructed c2 makes the speed continuous at 0.4 s and the body stops.
+        assert!((m.velocity(0.4 - 1e-9).y + 0.6).abs() < 1e-6);
+        assert!((m.velocity(0.4 + 1e-9).y + 0.6).abs() < 1e-12);
+        assert_eq!(m.velocity(1.5), DVec2::ZERO);
+        assert!((m.displacement(1.5) - DVec2::new(-0.5, -0.5)).length() < 1e-12);
+        // Horizontal speed equals the vertical one on a 45 degree slope.
+        let v = m.velocity(0.2);
+        assert!((v.x - v.y).abs() < 1e-15 && v.y < 0.0);
+    }
+}
