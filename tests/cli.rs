@@ -7,11 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn mrmps(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mrmps"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_mrmps")).args(args).current_dir(common::root()).output().unwrap()
 }
 
 fn stderr(o: &Output) -> String {
@@ -23,10 +19,7 @@ fn stderr(o: &Output) -> String {
 fn rejected(o: &Output, code: i32, needles: &[&str]) {
     let err = stderr(o);
     assert_eq!(o.status.code(), Some(code), "stderr: {err}");
-    assert!(
-        !err.contains("panicked") && !err.contains("backtrace"),
-        "{err}"
-    );
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{err}");
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "expected one line, got: {err}");
     assert!(lines[0].starts_with("error: "), "{err}");
@@ -56,18 +49,9 @@ fn check_total(scene: &str) -> (String, f64) {
     let o = mrmps(&["check", scene]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    let line = out
-        .lines()
-        .find(|l| l.starts_with("particles: "))
-        .unwrap()
-        .to_string();
+    let line = out.lines().find(|l| l.starts_with("particles: ")).unwrap().to_string();
     println!("{line}");
-    let total = line["particles: ".len()..]
-        .split_whitespace()
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let total = line["particles: ".len()..].split_whitespace().next().unwrap().parse().unwrap();
     (out, total)
 }
 
@@ -97,16 +81,7 @@ fn check_reports_the_landslide_counts_within_two_percent_of_the_paper() {
 #[test]
 fn run_writes_gauges_and_one_profile_file_per_time() {
     let dir = temp_dir("profiles");
-    let o = mrmps(&[
-        "run",
-        "scenes/landslide.ron",
-        "--out",
-        dir.to_str().unwrap(),
-        "--until",
-        "0.5",
-        "--threads",
-        "2",
-    ]);
+    let o = mrmps(&["run", "scenes/landslide.ron", "--out", dir.to_str().unwrap(), "--until", "0.5", "--threads", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let gauge = std::fs::read_to_string(dir.join("gauge_left_wall.csv")).unwrap();
     assert!(gauge.starts_with("t_s,eta_m\n0,0\n"), "{}", &gauge[..40]);
@@ -123,16 +98,7 @@ fn run_writes_gauges_and_one_profile_file_per_time() {
 #[test]
 fn run_writes_summary_and_front() {
     let dir = temp_dir("run");
-    let o = mrmps(&[
-        "run",
-        "scenes/dam_break.ron",
-        "--out",
-        dir.to_str().unwrap(),
-        "--until",
-        "0.002",
-        "--threads",
-        "2",
-    ]);
+    let o = mrmps(&["run", "scenes/dam_break.ron", "--out", dir.to_str().unwrap(), "--until", "0.002", "--threads", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     for key in [
@@ -153,28 +119,15 @@ fn run_writes_summary_and_front() {
     let front = std::fs::read_to_string(dir.join("front.csv")).unwrap();
     let mut lines = front.lines();
     assert_eq!(lines.next(), Some("t_s,x_m"));
-    let first: Vec<f64> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
+    let first: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(first[0], 0.0);
-    assert!(
-        (first[1] - 0.146).abs() < 1e-9,
-        "front at t = 0: {}",
-        first[1]
-    );
+    assert!((first[1] - 0.146).abs() < 1e-9, "front at t = 0: {}", first[1]);
     let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn missing_scene_file() {
-    rejected(
-        &mrmps(&["check", "scenes/no_such_scene.ron"]),
-        2,
-        &["no_such_scene.ron", "cannot read"],
-    );
+    rejected(&mrmps(&["check", "scenes/no_such_scene.ron"]), 2, &["no_such_scene.ron", "cannot read"]);
 }
 
 #[test]
@@ -187,63 +140,28 @@ fn syntax_error_names_line_and_column() {
     let err = stderr(&o);
     let after = err.split("scene.ron:").nth(1).unwrap();
     let mut parts = after.split(':');
-    assert!(
-        parts.next().unwrap().parse::<u32>().is_ok()
-            && parts.next().unwrap().parse::<u32>().is_ok(),
-        "{err}"
-    );
+    assert!(parts.next().unwrap().parse::<u32>().is_ok() && parts.next().unwrap().parse::<u32>().is_ok(), "{err}");
 }
 
 #[test]
 fn unknown_and_missing_fields_are_named() {
     let dir = temp_dir("fields");
-    rejected(
-        &mrmps(&[
-            "check",
-            &variant(&dir, "courant: 0.5,", "courant: 0.5, curant: 0.5,"),
-        ]),
-        2,
-        &["curant"],
-    );
-    rejected(
-        &mrmps(&["check", &variant(&dir, "courant: 0.5,", "")]),
-        2,
-        &["courant"],
-    );
+    rejected(&mrmps(&["check", &variant(&dir, "courant: 0.5,", "courant: 0.5, curant: 0.5,")]), 2, &["curant"]);
+    rejected(&mrmps(&["check", &variant(&dir, "courant: 0.5,", "")]), 2, &["courant"]);
 }
 
 #[test]
 fn values_out_of_range_are_rejected_with_their_field() {
     let dir = temp_dir("range");
     let cases: &[(&str, &str, &str)] = &[
-        (
-            "spacing_m: 0.005",
-            "spacing_m: -0.005",
-            "numerics.spacing_m",
-        ),
+        ("spacing_m: 0.005", "spacing_m: -0.005", "numerics.spacing_m"),
         ("spacing_m: 0.005", "spacing_m: 0.0", "numerics.spacing_m"),
-        (
-            "kernel_ratio: 2.0",
-            "kernel_ratio: 1.0",
-            "numerics.kernel_ratio",
-        ),
-        (
-            "free_surface_beta: 0.99",
-            "free_surface_beta: 0.0",
-            "numerics.free_surface_beta",
-        ),
-        (
-            "free_surface_beta: 0.99",
-            "free_surface_beta: 1.2",
-            "numerics.free_surface_beta",
-        ),
+        ("kernel_ratio: 2.0", "kernel_ratio: 1.0", "numerics.kernel_ratio"),
+        ("free_surface_beta: 0.99", "free_surface_beta: 0.0", "numerics.free_surface_beta"),
+        ("free_surface_beta: 0.99", "free_surface_beta: 1.2", "numerics.free_surface_beta"),
         ("courant: 0.5", "courant: 0.0", "numerics.courant"),
         ("courant: 0.5", "courant: 1.5", "numerics.courant"),
-        (
-            "max_m: (0.4, 0.2)",
-            "max_m: (0.45, 0.2)",
-            "outside the tank",
-        ),
+        ("max_m: (0.4, 0.2)", "max_m: (0.45, 0.2)", "outside the tank"),
         (
             "(min_m: (0.0, 0.0), max_m: (0.4, 0.2)),",
             "(min_m: (0.0, 0.0), max_m: (0.4, 0.2)), (min_m: (0.1, 0.1), max_m: (0.2, 0.25)),",
@@ -261,78 +179,26 @@ fn unwritable_output_folder() {
     let file = dir.join("a_file");
     std::fs::write(&file, "not a folder").unwrap();
     let out = file.join("sub");
-    rejected(
-        &mrmps(&[
-            "run",
-            "scenes/still_water.ron",
-            "--out",
-            out.to_str().unwrap(),
-            "--until",
-            "0.001",
-        ]),
-        2,
-        &["output folder"],
-    );
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out.to_str().unwrap(), "--until", "0.001"]), 2, &["output folder"]);
 }
 
 #[test]
 fn bad_arguments_are_rejected() {
     let dir = temp_dir("args");
     let out = dir.to_str().unwrap();
-    rejected(
-        &mrmps(&[
-            "run",
-            "scenes/still_water.ron",
-            "--out",
-            out,
-            "--until",
-            "-1",
-        ]),
-        2,
-        &["--until"],
-    );
-    rejected(
-        &mrmps(&[
-            "run",
-            "scenes/still_water.ron",
-            "--out",
-            out,
-            "--threads",
-            "0",
-        ]),
-        2,
-        &["--threads"],
-    );
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out, "--until", "-1"]), 2, &["--until"]);
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out, "--threads", "0"]), 2, &["--threads"]);
 }
 
 #[test]
 fn a_run_that_blows_up_stops_naming_the_step_and_keeps_its_outputs() {
     // Gravity of 10^7 m/s^2 throws the water through the bottom in the first steps.
     let dir = temp_dir("blowup");
-    let scene = variant(
-        &dir,
-        "gravity_m_s2: (0.0, -9.81)",
-        "gravity_m_s2: (0.0, -1.0e7)",
-    );
+    let scene = variant(&dir, "gravity_m_s2: (0.0, -9.81)", "gravity_m_s2: (0.0, -1.0e7)");
     let out = dir.join("out");
-    let o = mrmps(&[
-        "run",
-        &scene,
-        "--out",
-        out.to_str().unwrap(),
-        "--until",
-        "0.1",
-    ]);
-    rejected(
-        &o,
-        1,
-        &["run stopped at step", "particle", "left the domain"],
-    );
+    let o = mrmps(&["run", &scene, "--out", out.to_str().unwrap(), "--until", "0.1"]);
+    rejected(&o, 1, &["run stopped at step", "particle", "left the domain"]);
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"status\": \"stopped\""), "{summary}");
-    assert!(
-        std::fs::read_to_string(out.join("bottom_pressure.csv"))
-            .unwrap()
-            .starts_with("t_s,p_pa\n")
-    );
+    assert!(std::fs::read_to_string(out.join("bottom_pressure.csv")).unwrap().starts_with("t_s,p_pa\n"));
 }

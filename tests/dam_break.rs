@@ -22,21 +22,10 @@ fn coarse_dam_break_front_follows_martin_and_moyce() {
     scene.validate().unwrap();
     let front = front(&scene);
     // At t = 0 the front is the column's face.
-    assert!(
-        (front[0].1 - A).abs() < 1e-12,
-        "initial front {}",
-        front[0].1
-    );
+    assert!((front[0].1 - A).abs() < 1e-12, "initial front {}", front[0].1);
     let zt = front_dimensionless(&front, A, G);
-    let (rms, n) = rms_against(
-        &zt,
-        &common::asset_xy("martin_moyce_1952_n2_2_front.csv"),
-        3.0,
-    )
-    .unwrap();
-    println!(
-        "coarse dam break: RMS of Z against Martin & Moyce over {n} points: {rms:.3} (bound {BOUND:.3})"
-    );
+    let (rms, n) = rms_against(&zt, &common::asset_xy("martin_moyce_1952_n2_2_front.csv"), 3.0).unwrap();
+    println!("coarse dam break: RMS of Z against Martin & Moyce over {n} points: {rms:.3} (bound {BOUND:.3})");
     assert!(n >= 12);
     assert!(rms < BOUND, "RMS {rms} >= {BOUND}");
 }
@@ -44,9 +33,7 @@ fn coarse_dam_break_front_follows_martin_and_moyce() {
 /// Runs a scene to `T = 3` (plus a margin) and returns its `(t_s, x_m)` front.
 fn front(scene: &mrmps_engine::scene::Scene) -> Vec<(f64, f64)> {
     let until = 3.0 / (2.0 * G / A).sqrt() + 0.01;
-    first_probe_series(scene, 2, until)
-        .unwrap_or_else(|e| panic!("{e}"))
-        .series
+    first_probe_series(scene, 2, until).unwrap_or_else(|e| panic!("{e}")).series
 }
 
 /// The multi-resolution dam break (`scenes/dam_break_mr.ron`) at twice the paper's spacing
@@ -57,30 +44,16 @@ fn front(scene: &mrmps_engine::scene::Scene) -> Vec<(f64, f64)> {
 /// (`coarse_split: Blended`) the paper-resolution run stopped at t = 0.09 s.
 #[test]
 fn coarse_multi_resolution_dam_break_follows_the_single_resolution_front() {
-    let (mut mr, mut sr) = (
-        common::scene("dam_break_mr.ron"),
-        common::scene("dam_break.ron"),
-    );
+    let (mut mr, mut sr) = (common::scene("dam_break_mr.ron"), common::scene("dam_break.ron"));
     mr.numerics.spacing_m *= 2.0;
     sr.numerics.spacing_m *= 2.0;
     mr.validate().unwrap();
     sr.validate().unwrap();
     let (f_mr, f_sr) = (front(&mr), front(&sr));
     let zt = front_dimensionless(&f_mr, A, G);
-    let (rms, _) = rms_against(
-        &zt,
-        &common::asset_xy("martin_moyce_1952_n2_2_front.csv"),
-        3.0,
-    )
-    .unwrap();
-    let dev = f_mr
-        .iter()
-        .zip(&f_sr)
-        .map(|((_, a), (_, b))| (a - b).abs() / A)
-        .fold(0.0, f64::max);
-    println!(
-        "multi-resolution dam break at 2 l0: RMS vs Martin & Moyce {rms:.3}, max |Z_MR - Z_SR| {dev:.3}"
-    );
+    let (rms, _) = rms_against(&zt, &common::asset_xy("martin_moyce_1952_n2_2_front.csv"), 3.0).unwrap();
+    let dev = f_mr.iter().zip(&f_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+    println!("multi-resolution dam break at 2 l0: RMS vs Martin & Moyce {rms:.3}, max |Z_MR - Z_SR| {dev:.3}");
     assert!(rms < 1.5 * 0.198, "RMS {rms}");
     assert!(dev < 1.5 * 0.155, "max |Z_MR - Z_SR| {dev}");
 }

@@ -18,9 +18,7 @@ fn state(name: &str, threads: usize, steps: u64) -> Vec<u64> {
     }
     let w = sim.world_mut();
     let mut q = w.query::<(&Position, &Velocity, &Pressure)>();
-    q.iter(w)
-        .flat_map(|(p, v, pr)| [p.0.x, p.0.y, v.0.x, v.0.y, pr.0].map(f64::to_bits))
-        .collect()
+    q.iter(w).flat_map(|(p, v, pr)| [p.0.x, p.0.y, v.0.x, v.0.y, pr.0].map(f64::to_bits)).collect()
 }
 
 #[test]
@@ -29,9 +27,6 @@ fn one_and_two_threads_give_the_same_bits() {
         let (a, b) = (state(name, 1, 150), state(name, 2, 150));
         assert_eq!(a.len(), b.len());
         let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-        assert_eq!(
-            differing, 0,
-            "{name}: {differing} values differ between 1 and 2 threads"
-        );
+        assert_eq!(differing, 0, "{name}: {differing} values differ between 1 and 2 threads");
     }
 }

@@ -20,32 +20,21 @@ fn multi_resolution_profiles_stay_within_the_single_resolution_spread() {
     let mut c20 = sr.clone();
     c20.numerics.sound_speed_m_s = 20.0;
     let until = 1.0;
-    let [a, b, c] =
-        [&sr, &mr, &c20].map(|s| landslide_run(s, 2, until).unwrap_or_else(|e| panic!("{e}")));
+    let [a, b, c] = [&sr, &mr, &c20].map(|s| landslide_run(s, 2, until).unwrap_or_else(|e| panic!("{e}")));
     assert_eq!(a.profiles.len(), 2, "profiles at 0.5 and 1.0 s");
     for k in 0..2 {
         let t = a.profiles[k].0;
-        let (rms_mr, max_mr, x_mr) =
-            profile_difference(&a.profiles[k].1, &b.profiles[k].1).unwrap();
+        let (rms_mr, max_mr, x_mr) = profile_difference(&a.profiles[k].1, &b.profiles[k].1).unwrap();
         let (rms_sr, max_sr, _) = profile_difference(&a.profiles[k].1, &c.profiles[k].1).unwrap();
         println!(
             "t = {t} s: SR - MR RMS {rms_mr:.4} m, largest {max_mr:.3} m at x = {x_mr:.2} m; SR - SR(c = 20) RMS {rms_sr:.4} m, largest {max_sr:.3} m"
         );
-        assert!(
-            rms_mr <= 2.0 * rms_sr,
-            "t = {t}: RMS {rms_mr} > 2 x {rms_sr}"
-        );
-        assert!(
-            max_mr <= 2.0 * max_sr,
-            "t = {t}: largest {max_mr} > 2 x {max_sr}"
-        );
+        assert!(rms_mr <= 2.0 * rms_sr, "t = {t}: RMS {rms_mr} > 2 x {rms_sr}");
+        assert!(max_mr <= 2.0 * max_sr, "t = {t}: largest {max_mr} > 2 x {max_sr}");
     }
     for (name, r) in [("SR", &a), ("MR", &b)] {
         let strike = r.strike_s.unwrap_or(f64::NAN);
         println!("{name}: water strikes the slope at {strike:.2} s");
-        assert!(
-            (0.45..=0.75).contains(&strike),
-            "{name}: strike at {strike} s"
-        );
+        assert!((0.45..=0.75).contains(&strike), "{name}: strike at {strike} s");
     }
 }

@@ -18,11 +18,7 @@ fn initial_n_is_n0_below_the_surface(name: &str) {
     let top = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
     // The water's right-hand side, when it is a free surface (the dam break's face).
     let right = scene.fluid.iter().map(|b| b.max_m.0).fold(0.0, f64::max);
-    let right = if right < scene.tank.width_m {
-        right
-    } else {
-        f64::INFINITY
-    };
+    let right = if right < scene.tank.width_m { right } else { f64::INFINITY };
     let sim = Simulation::new(&scene, 1).unwrap();
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
@@ -35,9 +31,7 @@ fn initial_n_is_n0_below_the_surface(name: &str) {
             checked += 1;
         }
     }
-    println!(
-        "{name}: {checked} fluid particles below the surface layer, max |n/n0 - 1| = {worst:.1e}"
-    );
+    println!("{name}: {checked} fluid particles below the surface layer, max |n/n0 - 1| = {worst:.1e}");
     assert!(checked > 100);
     assert!(worst < 1e-12, "{name}: max |n/n0 - 1| = {worst}");
 }
@@ -63,11 +57,7 @@ fn three_level_scene_starts_at_n0() {
 #[test]
 fn a_single_level_scene_runs_no_multi_resolution_system() {
     use mrmps_engine::neighbours::PairList;
-    for (name, multi) in [
-        ("still_water.ron", false),
-        ("dam_break.ron", false),
-        ("still_water_mr.ron", true),
-    ] {
+    for (name, multi) in [("still_water.ron", false), ("dam_break.ron", false), ("still_water_mr.ron", true)] {
         let mut scene = common::scene(name);
         scene.numerics.spacing_m *= if multi { 1.0 } else { 2.0 };
         scene.validate().unwrap();
@@ -77,9 +67,7 @@ fn a_single_level_scene_runs_no_multi_resolution_system() {
         }
         let t = sim.world().resource::<ParticleTable>();
         let pairs = sim.world().resource::<PairList>();
-        let written = !t.scale_level.is_empty()
-            || !t.split_weight.is_empty()
-            || pairs.blocks.iter().any(|b| !b.g.is_empty());
+        let written = !t.scale_level.is_empty() || !t.split_weight.is_empty() || pairs.blocks.iter().any(|b| !b.g.is_empty());
         assert_eq!(written, multi, "{name}");
     }
 }

@@ -41,32 +41,11 @@ fn still_water(name: &str) {
         f.momentum.x,
         f.momentum.y
     );
-    assert!(
-        f.late_samples >= 40,
-        "{} samples in the last 0.5 s",
-        f.late_samples
-    );
+    assert!(f.late_samples >= 40, "{} samples in the last 0.5 s", f.late_samples);
     assert!(err.abs() < 0.03, "hydrostatic error {:.2} %", 100.0 * err);
-    assert_eq!(
-        f.worst_escape_m, 0.0,
-        "a fluid particle left the tank by {} m",
-        f.worst_escape_m
-    );
-    assert!(
-        f.worst_level_m < l0,
-        "free surface moved {:.2} spacings",
-        f.worst_level_m / l0
-    );
-    let gauge = f
-        .worst_gauge_m
-        .expect("the still-water scenes have wave gauges");
-    println!(
-        "{name}: wave gauges within {:.2} l0 of the still level",
-        gauge / l0
-    );
-    assert!(
-        gauge < l0,
-        "a wave gauge read {:.2} spacings from the still level",
-        gauge / l0
-    );
+    assert_eq!(f.worst_escape_m, 0.0, "a fluid particle left the tank by {} m", f.worst_escape_m);
+    assert!(f.worst_level_m < l0, "free surface moved {:.2} spacings", f.worst_level_m / l0);
+    let gauge = f.worst_gauge_m.expect("the still-water scenes have wave gauges");
+    println!("{name}: wave gauges within {:.2} l0 of the still level", gauge / l0);
+    assert!(gauge < l0, "a wave gauge read {:.2} spacings from the still level", gauge / l0);
 }

@@ -12,11 +12,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "mrmps",
-    version,
-    about = "Multi-resolution weakly compressible MPS simulations of free-surface flows"
-)]
+#[command(name = "mrmps", version, about = "Multi-resolution weakly compressible MPS simulations of free-surface flows")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -56,17 +52,11 @@ pub struct Failure {
 impl Failure {
     /// Bad input: exit status 2.
     pub fn input(message: impl Into<String>) -> Self {
-        Self {
-            message: message.into(),
-            code: 2,
-        }
+        Self { message: message.into(), code: 2 }
     }
     /// A run that had to stop: exit status 1.
     pub fn run(message: impl Into<String>) -> Self {
-        Self {
-            message: message.into(),
-            code: 1,
-        }
+        Self { message: message.into(), code: 1 }
     }
 }
 
@@ -82,23 +72,14 @@ fn main() -> ExitCode {
             // clap's message spans several lines (usage, tips): keep the first, which says
             // what is wrong, and point to --help.
             let text = e.render().to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ");
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
             eprintln!("error: {first} (see mrmps --help)");
             return ExitCode::from(2);
         }
     };
     let result = match cli.command {
         Command::Check { scene } => run::check(&scene),
-        Command::Run {
-            scene,
-            out,
-            until,
-            threads,
-        } => run::run(&scene, &out, until, threads),
+        Command::Run { scene, out, until, threads } => run::run(&scene, &out, until, threads),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,13 +15,7 @@ pub struct Progress {
 impl Progress {
     pub fn new(particles: usize, until: f64) -> Self {
         let now = Instant::now();
-        Self {
-            enabled: std::io::stderr().is_terminal(),
-            start: now,
-            last: now,
-            particles,
-            until,
-        }
+        Self { enabled: std::io::stderr().is_terminal(), start: now, last: now, particles, until }
     }
 
     pub fn update(&mut self, time: f64, steps: u64) {
@@ -32,11 +26,7 @@ impl Progress {
         let wall = self.start.elapsed().as_secs_f64();
         let rate = self.particles as f64 * steps as f64 / wall.max(1e-9);
         let frac = (time / self.until).clamp(0.0, 1.0);
-        let eta = if frac > 0.0 {
-            wall * (1.0 - frac) / frac
-        } else {
-            f64::NAN
-        };
+        let eta = if frac > 0.0 { wall * (1.0 - frac) / frac } else { f64::NAN };
         let width = 24;
         let filled = (frac * width as f64) as usize;
         eprint!(

@@ -17,13 +17,7 @@ fn load(path: &Path) -> Result<Scene, Failure> {
 }
 
 fn counts_line(c: &RoleCounts) -> String {
-    format!(
-        "particles: {} (fluid {}, wall {}, ghost {})",
-        c.total(),
-        c.fluid,
-        c.wall,
-        c.ghost
-    )
+    format!("particles: {} (fluid {}, wall {}, ghost {})", c.total(), c.fluid, c.wall, c.ghost)
 }
 
 /// `mrmps check SCENE`.
@@ -57,12 +51,7 @@ pub fn check(path: &Path) -> Result<(), Failure> {
 
 /// Creates the output folder and checks that a file can be written in it.
 fn prepare_out(out: &Path) -> Result<(), Failure> {
-    let fail = |e: std::io::Error| {
-        Failure::input(format!(
-            "cannot write to output folder {}: {e}",
-            out.display()
-        ))
-    };
+    let fail = |e: std::io::Error| Failure::input(format!("cannot write to output folder {}: {e}", out.display()));
     fs::create_dir_all(out).map_err(fail)?;
     let probe = out.join(".mrmps-write-test");
     File::create(&probe).map_err(fail)?;
@@ -94,24 +83,13 @@ impl ProbeFiles {
                 continue;
             }
             let path = out.join(format!("{}.csv", ch.probe.name()));
-            let f = File::create(&path)
-                .map_err(|e| Failure::input(format!("cannot create {}: {e}", path.display())))?;
+            let f = File::create(&path).map_err(|e| Failure::input(format!("cannot create {}: {e}", path.display())))?;
             let mut w = BufWriter::new(f);
-            writeln!(w, "{}", ch.header())
-                .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+            writeln!(w, "{}", ch.header()).map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
             files.push(Some((path, w)));
         }
-        let names = sim
-            .probes()
-            .channels
-            .iter()
-            .map(|c| c.probe.name().to_string())
-            .collect();
-        Ok(Self {
-            out: out.to_path_buf(),
-            files,
-            names,
-        })
+        let names = sim.probes().channels.iter().map(|c| c.probe.name().to_string()).collect();
+        Ok(Self { out: out.to_path_buf(), files, names })
     }
 
     /// Appends the samples and the profiles taken since the last call.
@@ -119,8 +97,7 @@ impl ProbeFiles {
         let mut touched = vec![false; self.files.len()];
         for (k, t, v) in sim.drain_probe_samples() {
             if let Some((path, w)) = &mut self.files[k] {
-                writeln!(w, "{t},{v}")
-                    .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+                writeln!(w, "{t},{v}").map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
                 touched[k] = true;
             }
         }
@@ -128,8 +105,7 @@ impl ProbeFiles {
             if let Some((path, w)) = file
                 && touched[k]
             {
-                w.flush()
-                    .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+                w.flush().map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
             }
         }
         for (k, time, points) in sim.drain_profiles() {
@@ -138,29 +114,20 @@ impl ProbeFiles {
             for (x, eta) in points {
                 text.push_str(&format!("{x},{eta}\n"));
             }
-            write_atomic(&path, &text)
-                .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+            write_atomic(&path, &text).map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
         }
         Ok(())
     }
 }
 
 /// `mrmps run SCENE --out DIR [--until S] [--threads N]`.
-pub fn run(
-    path: &Path,
-    out: &Path,
-    until: Option<f64>,
-    threads: Option<usize>,
-) -> Result<(), Failure> {
+pub fn run(path: &Path, out: &Path, until: Option<f64>, threads: Option<usize>) -> Result<(), Failure> {
     let scene = load(path)?;
     let until = until.unwrap_or(scene.end_time_s);
     if !(until.is_finite() && until > 0.0) {
-        return Err(Failure::input(format!(
-            "--until must be a time > 0 s (got {until})"
-        )));
+        return Err(Failure::input(format!("--until must be a time > 0 s (got {until})")));
     }
-    let threads =
-        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if threads == 0 {
         return Err(Failure::input("--threads must be at least 1"));
     }
@@ -186,17 +153,10 @@ pub fn run(
     probes.write(&mut sim)?;
     let rate = particles as f64 * sim.steps() as f64 / wall.max(1e-9);
     let summary = summary_json(&scene, &sim, wall, rate, stopped.as_deref());
-    write_atomic(&out.join("summary.json"), &json::to_string(&summary)).map_err(|e| {
-        Failure::run(format!(
-            "cannot write {}: {e}",
-            out.join("summary.json").display()
-        ))
-    })?;
+    write_atomic(&out.join("summary.json"), &json::to_string(&summary))
+        .map_err(|e| Failure::run(format!("cannot write {}: {e}", out.join("summary.json").display())))?;
     if let Some(msg) = stopped {
-        return Err(Failure::run(format!(
-            "{msg} (outputs up to the last good step are in {})",
-            out.display()
-        )));
+        return Err(Failure::run(format!("{msg} (outputs up to the last good step are in {})", out.display())));
     }
     println!(
         "{}: {} particles ({} fluid), {} steps to t = {:.4} s in {:.1} s: {:.2} M particle-steps/s on {} threads -> {}",
@@ -213,34 +173,14 @@ pub fn run(
     Ok(())
 }
 
-fn summary_json(
-    scene: &Scene,
-    sim: &Simulation,
-    wall: f64,
-    rate: f64,
-    stopped: Option<&str>,
-) -> Value {
+fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, stopped: Option<&str>) -> Value {
     let c = sim.counts();
     let stats = sim.stats();
-    let stages = sim
-        .stage_seconds()
-        .into_iter()
-        .map(|(s, t)| (s.name().to_string(), Value::Num(t)))
-        .collect();
+    let stages = sim.stage_seconds().into_iter().map(|(s, t)| (s.name().to_string(), Value::Num(t))).collect();
     let p = sim.params();
     Value::Obj(vec![
         ("scene".into(), Value::Str(scene.name.clone())),
-        (
-            "status".into(),
-            Value::Str(
-                if stopped.is_some() {
-                    "stopped"
-                } else {
-                    "completed"
-                }
-                .into(),
-            ),
-        ),
+        ("status".into(), Value::Str(if stopped.is_some() { "stopped" } else { "completed" }.into())),
         ("message".into(), Value::Str(stopped.unwrap_or("").into())),
         ("particles".into(), Value::Int(c.total() as u64)),
         ("fluid_particles".into(), Value::Int(c.fluid as u64)),
@@ -254,10 +194,7 @@ fn summary_json(
         ("particle_steps_per_s".into(), Value::Num(rate)),
         ("threads".into(), Value::Int(sim.threads() as u64)),
         ("max_speed_m_s".into(), Value::Num(stats.max_speed)),
-        (
-            "max_mach".into(),
-            Value::Num(stats.max_speed / p.sound_speed),
-        ),
+        ("max_mach".into(), Value::Num(stats.max_speed / p.sound_speed)),
         ("min_n_over_n0".into(), Value::Num(stats.min_n_ratio)),
         ("max_n_over_n0".into(), Value::Num(stats.max_n_ratio)),
         ("stage_s".into(), Value::Obj(stages)),

@@ -35,28 +35,16 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let sw = Scene::load(&root.join("scenes/still_water.ron")).map_err(|e| e.to_string())?;
     let db = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
-    let mm = read_xy_csv(
-        &std::fs::read_to_string(root.join("assets/martin_moyce_1952_n2_2_front.csv"))
-            .map_err(|e| e.to_string())?,
-    )?;
+    let mm = read_xy_csv(&std::fs::read_to_string(root.join("assets/martin_moyce_1952_n2_2_front.csv")).map_err(|e| e.to_string())?)?;
     type Edit = fn(&mut Scene);
     let still: [(&str, Edit); 7] = [
         ("shipped (Symmetric, Clamp, ramp 0.2 s)", |_| {}),
-        ("MinimumPressure (Eq. 4)", |s| {
-            s.numerics.pressure_gradient = PressureGradientForm::MinimumPressure
-        }),
-        ("negative pressure Keep", |s| {
-            s.numerics.negative_pressure = NegativePressure::Keep
-        }),
+        ("MinimumPressure (Eq. 4)", |s| s.numerics.pressure_gradient = PressureGradientForm::MinimumPressure),
+        ("negative pressure Keep", |s| s.numerics.negative_pressure = NegativePressure::Keep),
         ("no gravity ramp", |s| s.numerics.gravity_ramp_s = 0.0),
         ("gravity ramp 0.4 s", |s| s.numerics.gravity_ramp_s = 0.4),
         ("gravity ramp 0.6 s", |s| s.numerics.gravity_ramp_s = 0.6),
-        ("collisions 0.5 l0, e = 0.2", |s| {
-            s.numerics.collision = Some(Collision {
-                distance_ratio: 0.5,
-                restitution: 0.2,
-            })
-        }),
+        ("collisions 0.5 l0, e = 0.2", |s| s.numerics.collision = Some(Collision { distance_ratio: 0.5, restitution: 0.2 })),
     ];
     println!("still water, 2 s:");
     for (name, edit) in still {
@@ -66,9 +54,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     }
     let dams: [(&str, Edit); 3] = [
         ("shipped (Symmetric, collisions 0.5 l0, e = 0.2)", |_| {}),
-        ("MinimumPressure (Eq. 4)", |s| {
-            s.numerics.pressure_gradient = PressureGradientForm::MinimumPressure
-        }),
+        ("MinimumPressure (Eq. 4)", |s| s.numerics.pressure_gradient = PressureGradientForm::MinimumPressure),
         ("no collision model", |s| s.numerics.collision = None),
     ];
     println!("dam break, paper resolution, T <= {T_MAX}:");

@@ -26,23 +26,12 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     cr.numerics.courant = 0.4;
     let mut c20 = sr.clone();
     c20.numerics.sound_speed_m_s = 20.0;
-    let runs: Vec<(&str, Scene)> = vec![
-        ("SR", sr.clone()),
-        ("MR", mr),
-        ("MR, blended", blended),
-        ("SR, Cr 0.4", cr),
-        ("SR, c 20 m/s", c20),
-    ];
+    let runs: Vec<(&str, Scene)> = vec![("SR", sr.clone()), ("MR", mr), ("MR, blended", blended), ("SR, Cr 0.4", cr), ("SR, c 20 m/s", c20)];
     let mut results: Vec<(&str, LandslideRun)> = Vec::new();
-    println!(
-        "{:>14} {:>10} {:>7} {:>9} {:>11} {:>22}",
-        "run", "particles", "steps", "wall [s]", "strike [s]", "left-wall peak [s, m]"
-    );
+    println!("{:>14} {:>10} {:>7} {:>9} {:>11} {:>22}", "run", "particles", "steps", "wall [s]", "strike [s]", "left-wall peak [s, m]");
     for (name, scene) in runs {
         let r = landslide_run(&scene, 2, scene.end_time_s)?;
-        let peak = r
-            .peak(LEFT_WALL_GAUGE, REFLECTION_FROM_S)
-            .ok_or("no left-wall gauge")?;
+        let peak = r.peak(LEFT_WALL_GAUGE, REFLECTION_FROM_S).ok_or("no left-wall gauge")?;
         println!(
             "{name:>14} {:>10} {:>7} {:>9.1} {:>11} {:>14.2}, {:.3}",
             r.particles,
@@ -54,12 +43,8 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         );
         results.push((name, r));
     }
-    println!(
-        "paper: the water strikes the inclined wall at about 0.6 s and reflects from the left wall around 1.5 s"
-    );
-    println!(
-        "\nfree-surface elevation against the single-resolution run, RMS / largest |difference| [m] (at x [m]):"
-    );
+    println!("paper: the water strikes the inclined wall at about 0.6 s and reflects from the left wall around 1.5 s");
+    println!("\nfree-surface elevation against the single-resolution run, RMS / largest |difference| [m] (at x [m]):");
     let base = &results[0].1;
     print!("{:>6}", "t [s]");
     for (name, _) in &results[1..] {
@@ -72,11 +57,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             let (rms, worst, x) = profile_difference(prof, &r.profiles[k].1)?;
             print!(" {:>24}", format!("{rms:.4} / {worst:.3} ({x:.2})"));
         }
-        let amp = prof
-            .iter()
-            .filter(|p| p.1.is_finite())
-            .map(|p| p.1.abs())
-            .fold(0.0, f64::max);
+        let amp = prof.iter().filter(|p| p.1.is_finite()).map(|p| p.1.abs()).fold(0.0, f64::max);
         println!(" {amp:>12.3}");
     }
     let mut csv = String::from("t_s,x_m,eta_sr_m,eta_mr_m\n");

@@ -25,17 +25,12 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
     let read = |name: &str| -> Result<Vec<(f64, f64)>, String> {
-        read_xy_csv(
-            &std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?,
-        )
+        read_xy_csv(&std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?)
     };
     let mm = read("martin_moyce_1952_n2_2_front.csv")?;
     let ko = read("koshizuka_oka_1996_front_experiment.csv")?;
     println!("dam break surge front, RMS of Z = x/a over the data points with T <= {T_MAX}");
-    println!(
-        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14}",
-        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O"
-    );
+    println!("{:>10} {:>10} {:>8} {:>9} {:>14} {:>14}", "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O");
     for factor in [4.0, 2.0, 1.0] {
         let mut s = scene.clone();
         s.numerics.spacing_m *= factor;
@@ -44,17 +39,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let zt = front_dimensionless(&front, A, G);
         let (rm, nm) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, nk) = rms_against(&zt, &ko, T_MAX)?;
-        println!(
-            "{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2})",
-            s.numerics.spacing_m * 1e3,
-            particles,
-            steps,
-            wall,
-            rm,
-            nm,
-            rk,
-            nk
-        );
+        println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2})", s.numerics.spacing_m * 1e3, particles, steps, wall, rm, nm, rk, nk);
         if factor == 1.0 {
             let mut csv = String::from("t_s,x_m,T,Z\n");
             for ((t, x), (tt, z)) in front.iter().zip(&zt) {
@@ -85,21 +70,8 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let zt = front_dimensionless(&front, A, G);
         let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-        let dev = front
-            .iter()
-            .zip(&front_sr)
-            .map(|((_, a), (_, b))| (a - b).abs() / A)
-            .fold(0.0, f64::max);
-        println!(
-            "{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}",
-            s_mr.numerics.spacing_m * 1e3,
-            particles,
-            steps,
-            wall,
-            rm,
-            rk,
-            dev
-        );
+        let dev = front.iter().zip(&front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+        println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
     }
     Ok(())
 }

@@ -16,12 +16,8 @@ fn main() {
     let n0 = sim.params().n0;
     let t = sim.world().resource::<ParticleTable>();
     let only: Option<u8> = args.get(4).map(|s| s.parse().unwrap());
-    let mut v: Vec<usize> = (0..t.len())
-        .filter(|&i| {
-            t.role[i] == mrmps_engine::components::Role::Fluid
-                && only.is_none_or(|l| t.level[i] == l)
-        })
-        .collect();
+    let mut v: Vec<usize> =
+        (0..t.len()).filter(|&i| t.role[i] == mrmps_engine::components::Role::Fluid && only.is_none_or(|l| t.level[i] == l)).collect();
     v.sort_by(|a, b| t.vel[*b].length().total_cmp(&t.vel[*a].length()));
     for &i in v.iter().take(count) {
         println!(

@@ -1,10 +1,7 @@
 //! Imposes the hydrostatic pressure on a scene's initial state and prints the largest
 //! imbalance |-grad P / rho + g| / g per level near each height band (a debugging aid).
 use bevy_ecs::system::RunSystemOnce;
-use mrmps_engine::{
-    Simulation, neighbours::ParticleTable, scene::Scene,
-    systems::multi_resolution::pressure_gradient_mr,
-};
+use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene, systems::multi_resolution::pressure_gradient_mr};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
@@ -20,8 +17,7 @@ fn main() {
         }
     }
     if args.get(2).is_some() {
-        w.run_system_once(mrmps_engine::systems::multi_resolution::symmetrize_pair_forces)
-            .unwrap();
+        w.run_system_once(mrmps_engine::systems::multi_resolution::symmetrize_pair_forces).unwrap();
     }
     w.run_system_once(pressure_gradient_mr).unwrap();
     let t = w.resource::<ParticleTable>();
@@ -47,13 +43,6 @@ fn main() {
     }
     rows.sort_by_key(|r| (r.0, r.1));
     for r in rows {
-        println!(
-            "y {:.4} level {}: a_y/g in [{:+.3}, {:+.3}], |a_x|/g <= {:.3}",
-            r.0 as f64 * 0.005,
-            r.1,
-            r.3,
-            r.2,
-            r.4
-        );
+        println!("y {:.4} level {}: a_y/g in [{:+.3}, {:+.3}], |a_x|/g <= {:.3}", r.0 as f64 * 0.005, r.1, r.3, r.2, r.4);
     }
 }

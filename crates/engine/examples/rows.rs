@@ -15,8 +15,7 @@ fn main() {
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
     let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
-    let mut rows: std::collections::BTreeMap<(i64, u8), (f64, f64, f64, usize, f64)> =
-        Default::default();
+    let mut rows: std::collections::BTreeMap<(i64, u8), (f64, f64, f64, usize, f64)> = Default::default();
     for i in 0..t.len() {
         if t.role[i] != mrmps_engine::components::Role::Fluid {
             continue;

@@ -36,12 +36,6 @@ fn main() {
         }
         std::fs::write(format!("{prefix}_{t_out}.csv"), s).unwrap();
         let st = sim.stats();
-        println!(
-            "t = {:.3}: max speed {:.3}, n/n0 [{:.3}, {:.3}]",
-            sim.time(),
-            st.max_speed,
-            st.min_n_ratio,
-            st.max_n_ratio
-        );
+        println!("t = {:.3}: max speed {:.3}, n/n0 [{:.3}, {:.3}]", sim.time(), st.max_speed, st.min_n_ratio, st.max_n_ratio);
     }
 }

@@ -38,18 +38,7 @@ fn main() {
         c[kind].0 += 1;
         c[kind].1 += entries;
     }
-    for (name, (n, e)) in [
-        "finest level",
-        "coarse, unsplit",
-        "coarse, blended",
-        "coarse, split",
-    ]
-    .iter()
-    .zip(c)
-    {
-        println!(
-            "{name:>16}: {n:>6} particles, {:.1} pairs each",
-            e as f64 / n.max(1) as f64
-        );
+    for (name, (n, e)) in ["finest level", "coarse, unsplit", "coarse, blended", "coarse, split"].iter().zip(c) {
+        println!("{name:>16}: {n:>6} particles, {:.1} pairs each", e as f64 / n.max(1) as f64);
     }
 }

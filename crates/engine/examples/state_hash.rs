@@ -19,10 +19,5 @@ fn main() {
             x.to_bits().hash(&mut h);
         }
     }
-    println!(
-        "{:016x} after {} steps, t = {}",
-        h.finish(),
-        sim.steps(),
-        sim.time()
-    );
+    println!("{:016x} after {} steps, t = {}", h.finish(), sim.steps(), sim.time());
 }

@@ -32,16 +32,11 @@ pub fn particles(scene: &Scene) -> Vec<ParticleBundle> {
 
 /// Whether a point is outside the water's region of the tank: below the slope or inside a body.
 fn excluded(scene: &Scene, bodies: &[ConvexPolygon], x: f64, y: f64) -> bool {
-    scene.tank.slope.is_some_and(|s| s.depth_below(x, y) > 0.0)
-        || bodies.iter().any(|b| b.depth_inside(x, y) > 0.0)
+    scene.tank.slope.is_some_and(|s| s.depth_below(x, y) > 0.0) || bodies.iter().any(|b| b.depth_inside(x, y) > 0.0)
 }
 
 fn polygons(scene: &Scene) -> Vec<ConvexPolygon> {
-    scene
-        .bodies
-        .iter()
-        .map(|b| ConvexPolygon::new(&b.vertices_m).expect("validated scene"))
-        .collect()
+    scene.bodies.iter().map(|b| ConvexPolygon::new(&b.vertices_m).expect("validated scene")).collect()
 }
 
 /// The fluid blocks (clipped by the slope and the bodies) and the tank, in that order.
@@ -52,19 +47,13 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
     let mut out = Vec::new();
     for b in &scene.fluid {
         let s = l0 * scene.spacing_ratio(b.level) as f64;
-        let (nx, ny) = (
-            whole_spacings(b.max_m.0 - b.min_m.0, s).unwrap(),
-            whole_spacings(b.max_m.1 - b.min_m.1, s).unwrap(),
-        );
+        let (nx, ny) = (whole_spacings(b.max_m.0 - b.min_m.0, s).unwrap(), whole_spacings(b.max_m.1 - b.min_m.1, s).unwrap());
         let corner = DVec2::new(b.min_m.0, b.min_m.1);
         for j in 0..ny {
             for i in 0..nx {
                 let x = if b.level == 0 {
                     // Same arithmetic as the walls' lattice.
-                    let (i0, j0) = (
-                        whole_spacings(b.min_m.0, l0).unwrap(),
-                        whole_spacings(b.min_m.1, l0).unwrap(),
-                    );
+                    let (i0, j0) = (whole_spacings(b.min_m.0, l0).unwrap(), whole_spacings(b.min_m.1, l0).unwrap());
                     centre(i0 + i, j0 + j)
                 } else {
                     corner + DVec2::new((i as f64 + 0.5) * s, (j as f64 + 0.5) * s)
@@ -83,11 +72,7 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
     let ny = whole_spacings(t.height_m, l0).unwrap();
     let layers = (t.wall_layers + t.ghost_layers) as i64;
     let role_of_layer = |k: i64| {
-        if k < t.wall_layers as i64 {
-            Role::Wall
-        } else {
-            Role::Ghost
-        }
+        if k < t.wall_layers as i64 { Role::Wall } else { Role::Ghost }
     };
     // Layer of a cell column/row outside the interior [0, n): -1 inside.
     let layer = |i: i64, n: i64| {
@@ -125,14 +110,8 @@ pub fn body_particles(scene: &Scene) -> Vec<(ParticleBundle, BodyMember)> {
     let mut out = Vec::new();
     for (b, (body, poly)) in scene.bodies.iter().zip(polygons(scene)).enumerate() {
         let moving = body.motion.moves();
-        let (i0, i1) = (
-            (poly.min.0 / l0).floor() as i64 - 1,
-            (poly.max.0 / l0).ceil() as i64 + 1,
-        );
-        let (j0, j1) = (
-            (poly.min.1 / l0).floor() as i64 - 1,
-            (poly.max.1 / l0).ceil() as i64 + 1,
-        );
+        let (i0, i1) = ((poly.min.0 / l0).floor() as i64 - 1, (poly.max.0 / l0).ceil() as i64 + 1);
+        let (j0, j1) = ((poly.min.1 / l0).floor() as i64 - 1, (poly.max.1 / l0).ceil() as i64 + 1);
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let c = DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
@@ -150,13 +129,7 @@ pub fn body_particles(scene: &Scene) -> Vec<(ParticleBundle, BodyMember)> {
                     (true, false) => Role::Wall,
                     (false, false) => Role::Ghost,
                 };
-                out.push((
-                    ParticleBundle::at_rest(c, role),
-                    BodyMember {
-                        body: b as u16,
-                        rest: c,
-                    },
-                ));
+                out.push((ParticleBundle::at_rest(c, role), BodyMember { body: b as u16, rest: c }));
             }
         }
     }
@@ -169,11 +142,7 @@ pub fn domain(scene: &Scene) -> Domain {
     let l0 = scene.numerics.spacing_m;
     let thick = (t.wall_layers + t.ghost_layers) as f64 * l0;
     let headroom = t.headroom_m.unwrap_or(t.height_m);
-    Domain {
-        min: DVec2::new(-thick, -thick),
-        max: DVec2::new(t.width_m + thick, t.height_m + headroom),
-        slope: t.slope,
-    }
+    Domain { min: DVec2::new(-thick, -thick), max: DVec2::new(t.width_m + thick, t.height_m + headroom), slope: t.slope }
 }
 
 /// Particle counts by role.
@@ -224,15 +193,7 @@ mod tests {
         assert_eq!(c.wall, 5 + 2 * 3 + 2);
         assert_eq!(c.wall + c.ghost, 3 * 11 + 2 * 3 * 3);
         assert_eq!(c.fluid, 4);
-        let mut keys: Vec<(i64, i64)> = ps
-            .iter()
-            .map(|p| {
-                (
-                    (p.position.0.x / 0.01).floor() as i64,
-                    (p.position.0.y / 0.01).floor() as i64,
-                )
-            })
-            .collect();
+        let mut keys: Vec<(i64, i64)> = ps.iter().map(|p| ((p.position.0.x / 0.01).floor() as i64, (p.position.0.y / 0.01).floor() as i64)).collect();
         keys.sort();
         let before = keys.len();
         keys.dedup();
@@ -264,32 +225,17 @@ mod tests {
         let s = Scene::from_ron(SLOPED).unwrap();
         s.validate().unwrap();
         let ps = particles(&s);
-        let mut keys: Vec<(i64, i64)> = ps
-            .iter()
-            .map(|p| {
-                (
-                    (p.position.0.x / 0.05).floor() as i64,
-                    (p.position.0.y / 0.05).floor() as i64,
-                )
-            })
-            .collect();
+        let mut keys: Vec<(i64, i64)> = ps.iter().map(|p| ((p.position.0.x / 0.05).floor() as i64, (p.position.0.y / 0.05).floor() as i64)).collect();
         for p in &ps {
             let f = p.position.0 / 0.05 - DVec2::splat(0.5);
-            assert!(
-                (f - f.round()).abs().max_element() < 1e-9,
-                "off the lattice: {:?}",
-                p.position.0
-            );
+            assert!((f - f.round()).abs().max_element() < 1e-9, "off the lattice: {:?}", p.position.0);
         }
         keys.sort();
         let before = keys.len();
         keys.dedup();
         assert_eq!(keys.len(), before, "doubled particles");
         let c = RoleCounts::of(&ps);
-        assert!(
-            ps.iter().any(|p| p.role == Role::MovingWall)
-                && ps.iter().any(|p| p.role == Role::MovingGhost)
-        );
+        assert!(ps.iter().any(|p| p.role == Role::MovingWall) && ps.iter().any(|p| p.role == Role::MovingGhost));
         let sim = crate::Simulation::new(&s, 1).unwrap();
         let t = sim.world().resource::<crate::neighbours::ParticleTable>();
         let n0 = sim.params().n0;
@@ -299,11 +245,7 @@ mod tests {
             let x = t.pos[i];
             let near_slope = slope.depth_below(x.x, x.y) > -3.0 * 0.05;
             if t.role[i] == Role::Fluid && x.y < 0.5 - 2.0 * 0.05 && (near_slope || x.x > 1.15) {
-                assert!(
-                    (t.n[i] / n0 - 1.0).abs() < 1e-12,
-                    "n/n0 = {} at {x}",
-                    t.n[i] / n0
-                );
+                assert!((t.n[i] / n0 - 1.0).abs() < 1e-12, "n/n0 = {} at {x}", t.n[i] / n0);
                 checked += 1;
             }
         }
@@ -315,44 +257,16 @@ mod tests {
         let bad = |from: &str, to: &str, field: &str| {
             let text = SLOPED.replace(from, to);
             assert_ne!(text, SLOPED, "{from:?} not found");
-            let e = Scene::from_ron(&text)
-                .unwrap()
-                .validate()
-                .unwrap_err()
-                .to_string();
+            let e = Scene::from_ron(&text).unwrap().validate().unwrap_err().to_string();
             assert!(e.contains(field), "expected {field} in: {e}");
         };
-        bad(
-            "toe_x_m: 1.025",
-            "toe_x_m: 1.0",
-            "passes through the lattice point",
-        );
+        bad("toe_x_m: 1.025", "toe_x_m: 1.0", "passes through the lattice point");
         bad("angle_deg: 45.0", "angle_deg: 90.0", "tank.slope.angle_deg");
-        bad(
-            "(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)",
-            "(1.2, 0.45), (1.2, 0.175), (1.475, 0.45), (1.4, 0.4)",
-            "convex",
-        );
-        bad(
-            "(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)",
-            "(1.225, 0.45), (1.475, 0.45), (1.225, 0.2)",
-            "edge passes through",
-        );
-        bad(
-            "(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)",
-            "(1.2, 0.45), (1.6, 0.45), (1.2, 0.05)",
-            "above the slope",
-        );
-        bad(
-            "stop_drop_m: 0.175",
-            "stop_drop_m: 0.2",
-            "through the bottom",
-        );
-        bad(
-            "direction: (-1.0, -1.0)",
-            "direction: (-1.0, 1.0)",
-            "must point down",
-        );
+        bad("(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)", "(1.2, 0.45), (1.2, 0.175), (1.475, 0.45), (1.4, 0.4)", "convex");
+        bad("(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)", "(1.225, 0.45), (1.475, 0.45), (1.225, 0.2)", "edge passes through");
+        bad("(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)", "(1.2, 0.45), (1.6, 0.45), (1.2, 0.05)", "above the slope");
+        bad("stop_drop_m: 0.175", "stop_drop_m: 0.2", "through the bottom");
+        bad("direction: (-1.0, -1.0)", "direction: (-1.0, 1.0)", "must point down");
         bad("c2_per_s: 2.157", "c2_per_s: 0.0", "c2_per_s");
         bad(
             "fluid: [(min_m: (0.0, 0.0), max_m: (2.0, 0.5))]",

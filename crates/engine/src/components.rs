@@ -50,13 +50,7 @@ pub enum Role {
 
 impl Role {
     /// All roles, in the order counts are reported.
-    pub const ALL: [Role; 5] = [
-        Role::Fluid,
-        Role::Wall,
-        Role::Ghost,
-        Role::MovingWall,
-        Role::MovingGhost,
-    ];
+    pub const ALL: [Role; 5] = [Role::Fluid, Role::Wall, Role::Ghost, Role::MovingWall, Role::MovingGhost];
 
     /// Whether the particle has a pressure (fluid and first wall layer).
     #[inline]

@@ -36,11 +36,7 @@ pub struct Blowup {
 
 impl fmt::Display for Blowup {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "run stopped at step {} (t = {:.6} s): particle {} {}: {}",
-            self.step, self.time, self.particle, self.field, self.what
-        )
+        write!(f, "run stopped at step {} (t = {:.6} s): particle {} {}: {}", self.step, self.time, self.particle, self.field, self.what)
     }
 }
 
@@ -49,12 +45,7 @@ impl fmt::Display for Blowup {
 pub struct Health(pub Option<Blowup>);
 
 /// Advances the clock and picks the next time step from the largest fluid speed.
-pub fn advance_clock(
-    params: Res<MpsParams>,
-    table: Res<ParticleTable>,
-    mut clock: ResMut<SimClock>,
-    mut stats: ResMut<StepStats>,
-) {
+pub fn advance_clock(params: Res<MpsParams>, table: Res<ParticleTable>, mut clock: ResMut<SimClock>, mut stats: ResMut<StepStats>) {
     *stats = measure(&table, &params);
     clock.time += clock.dt;
     clock.step += 1;
@@ -67,12 +58,7 @@ pub fn advance_clock(
 pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
     // One sequential pass: a few flops per particle, cheaper than a parallel dispatch.
     let inv_n0 = 1.0 / params.n0;
-    let mut s = StepStats {
-        max_speed: 0.0,
-        min_n_ratio: f64::INFINITY,
-        max_n_ratio: 0.0,
-        max_pressure: 0.0,
-    };
+    let mut s = StepStats { max_speed: 0.0, min_n_ratio: f64::INFINITY, max_n_ratio: 0.0, max_pressure: 0.0 };
     let mut max_speed2: f64 = 0.0;
     for i in 0..table.len() {
         if table.role[i] == Role::Fluid {
@@ -89,21 +75,13 @@ pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
 
 /// Stops the run on a non-finite value or a fluid particle outside the domain. Reports the
 /// lowest slot at fault so that the message is the same on any thread count.
-pub fn check_health(
-    table: Res<ParticleTable>,
-    domain: Res<Domain>,
-    clock: Res<SimClock>,
-    mut health: ResMut<Health>,
-) {
+pub fn check_health(table: Res<ParticleTable>, domain: Res<Domain>, clock: Res<SimClock>, mut health: ResMut<Health>) {
     if health.0.is_some() {
         return;
     }
     let bad = (0..table.len()).find(|&i| {
         table.role[i] == Role::Fluid
-            && !(table.pos[i].is_finite()
-                && table.vel[i].is_finite()
-                && table.p[i].is_finite()
-                && domain.contains(table.pos[i]))
+            && !(table.pos[i].is_finite() && table.vel[i].is_finite() && table.p[i].is_finite() && domain.contains(table.pos[i]))
     });
     if let Some(i) = bad {
         let (field, what) = if !table.pos[i].is_finite() {
@@ -117,22 +95,11 @@ pub fn check_health(
                 "position",
                 format!(
                     "({:.4}, {:.4}) m left the domain [{:.4}, {:.4}] x [{:.4}, {:.4}] m",
-                    table.pos[i].x,
-                    table.pos[i].y,
-                    domain.min.x,
-                    domain.max.x,
-                    domain.min.y,
-                    domain.max.y
+                    table.pos[i].x, table.pos[i].y, domain.min.x, domain.max.x, domain.min.y, domain.max.y
                 ),
             )
         };
-        health.0 = Some(Blowup {
-            step: clock.step,
-            time: clock.time,
-            particle: table.entity[i].index_u32(),
-            field,
-            what,
-        });
+        health.0 = Some(Blowup { step: clock.step, time: clock.time, particle: table.entity[i].index_u32(), field, what });
     }
 }
 
@@ -157,9 +124,6 @@ mod tests {
         assert_eq!(b.particle, id);
         assert_eq!(b.field, "position");
         let msg = b.to_string();
-        assert!(
-            msg.contains("step 2") && msg.contains("not finite"),
-            "{msg}"
-        );
+        assert!(msg.contains("step 2") && msg.contains("not finite"), "{msg}");
     }
 }

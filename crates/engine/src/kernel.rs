@@ -41,10 +41,7 @@ pub fn lattice_constants(kernel_ratio: f64) -> LatticeConstants {
             r2w += r2 * w;
         }
     }
-    LatticeConstants {
-        n0,
-        lambda_over_l0_sq: r2w / n0,
-    }
+    LatticeConstants { n0, lambda_over_l0_sq: r2w / n0 }
 }
 
 #[cfg(test)]
@@ -73,8 +70,7 @@ mod tests {
         let c = lattice_constants(2.0);
         let exact = 4.0 * 0.5_f64.powi(3) + 4.0 * (1.0 - 0.5 * 2f64.sqrt()).powi(3);
         assert!((c.n0 - exact).abs() < 1e-14, "n0 = {} vs {}", c.n0, exact);
-        let exact_lambda =
-            (4.0 * 0.5_f64.powi(3) + 4.0 * 2.0 * (1.0 - 0.5 * 2f64.sqrt()).powi(3)) / exact;
+        let exact_lambda = (4.0 * 0.5_f64.powi(3) + 4.0 * 2.0 * (1.0 - 0.5 * 2f64.sqrt()).powi(3)) / exact;
         assert!((c.lambda_over_l0_sq - exact_lambda).abs() < 1e-14);
     }
 

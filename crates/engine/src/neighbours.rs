@@ -129,20 +129,10 @@ impl CellGrid {
             let size = domain.max - domain.min + DVec2::splat(2.0 * cell);
             let nx = ((size.x / cell).ceil() as u32).max(1);
             let ny = ((size.y / cell).ceil() as u32).max(1);
-            levels.push(GridLevel {
-                origin,
-                cell,
-                nx,
-                ny,
-                first,
-            });
+            levels.push(GridLevel { origin, cell, nx, ny, first });
             first += nx * ny;
         }
-        Self {
-            levels,
-            cell_start: vec![0; first as usize + 1],
-            builds: 0,
-        }
+        Self { levels, cell_start: vec![0; first as usize + 1], builds: 0 }
     }
 
     /// Total number of cells over all levels.
@@ -200,13 +190,7 @@ impl CellGrid {
     /// Calls `f(slot, distance)` for every slot of any level whose current position is within
     /// `radius` of `point`, given the table binned on this grid; `radius` must not exceed the
     /// finest level's `REACH * cell` less the skin (the finest kernel radius is always fine).
-    pub fn for_each_near(
-        &self,
-        table: &ParticleTable,
-        point: DVec2,
-        radius: f64,
-        mut f: impl FnMut(usize, f64),
-    ) {
+    pub fn for_each_near(&self, table: &ParticleTable, point: DVec2, radius: f64, mut f: impl FnMut(usize, f64)) {
         let r2 = radius * radius;
         for level in 0..self.levels.len() {
             let reach = ((radius * (1.0 + SKIN)) / self.levels[level].cell).ceil() as u32;
@@ -349,20 +333,10 @@ pub fn bin_particles(
 
 /// End of stage 2: bins again if the prediction moved a particle more than half the skin
 /// since binning, so that the cell scans still find every pair closer than `re`.
-pub fn guard_skin(
-    params: Res<MpsParams>,
-    mut table: ResMut<ParticleTable>,
-    mut grid: ResMut<CellGrid>,
-    mut scratch: ResMut<SortScratch>,
-) {
+pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut grid: ResMut<CellGrid>, mut scratch: ResMut<SortScratch>) {
     use rayon::prelude::*;
     let limit = 0.5 * SKIN * params.re;
-    let moved = table
-        .pos
-        .par_iter()
-        .zip(table.binned_at.par_iter())
-        .map(|(p, b)| (*p - *b).length_squared())
-        .reduce(|| 0.0, f64::max);
+    let moved = table.pos.par_iter().zip(table.binned_at.par_iter()).map(|(p, b)| (*p - *b).length_squared()).reduce(|| 0.0, f64::max);
     if moved > limit * limit {
         sort_by_cell(&mut table, &mut grid, &mut scratch.order);
     }

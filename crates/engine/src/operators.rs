@@ -19,11 +19,7 @@ pub fn gradient_sum(phihat: f64, neighbours: impl Iterator<Item = (DVec2, f64, f
 #[inline]
 pub fn laplacian_sum<T>(phi_i: T, neighbours: impl Iterator<Item = (T, f64)>) -> T
 where
-    T: Copy
-        + std::ops::Sub<Output = T>
-        + std::ops::Mul<f64, Output = T>
-        + std::ops::Add<Output = T>
-        + Default,
+    T: Copy + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T> + Default,
 {
     let mut sum = T::default();
     for (phij, w) in neighbours {
@@ -36,11 +32,7 @@ where
 /// of `p_i` and the neighbours' pressures, for Eq. 4; `-P_i` for the symmetric form, whose pair
 /// term is `P_i + P_j`.
 #[inline]
-pub fn pressure_offset(
-    form: crate::scene::PressureGradientForm,
-    p_i: f64,
-    neighbours: impl Iterator<Item = f64>,
-) -> f64 {
+pub fn pressure_offset(form: crate::scene::PressureGradientForm, p_i: f64, neighbours: impl Iterator<Item = f64>) -> f64 {
     match form {
         crate::scene::PressureGradientForm::MinimumPressure => neighbours.fold(p_i, f64::min),
         crate::scene::PressureGradientForm::Symmetric => -p_i,
@@ -84,10 +76,7 @@ mod tests {
                 if ix == 0 && iy == 0 {
                     continue;
                 }
-                let p = DVec2::new(
-                    ix as f64 + jitter * 2.0 * rnd(),
-                    iy as f64 + jitter * 2.0 * rnd(),
-                ) * l0;
+                let p = DVec2::new(ix as f64 + jitter * 2.0 * rnd(), iy as f64 + jitter * 2.0 * rnd()) * l0;
                 if p.length() < ratio * l0 {
                     out.push(centre + p);
                 }
@@ -96,27 +85,12 @@ mod tests {
         out
     }
 
-    fn gradient_at(
-        centre: DVec2,
-        pts: &[DVec2],
-        f: impl Fn(DVec2) -> f64,
-        l0: f64,
-        ratio: f64,
-        with_min: bool,
-    ) -> DVec2 {
+    fn gradient_at(centre: DVec2, pts: &[DVec2], f: impl Fn(DVec2) -> f64, l0: f64, ratio: f64, with_min: bool) -> DVec2 {
         let re = ratio * l0;
         let n0 = lattice_constants(ratio).n0;
         let fi = f(centre);
-        let phihat = if with_min {
-            pts.iter().map(|p| f(*p)).fold(fi, f64::min)
-        } else {
-            fi
-        };
-        let sum = gradient_sum(
-            phihat,
-            pts.iter()
-                .map(|p| (*p - centre, f(*p), weight((*p - centre).length(), re))),
-        );
+        let phihat = if with_min { pts.iter().map(|p| f(*p)).fold(fi, f64::min) } else { fi };
+        let sum = gradient_sum(phihat, pts.iter().map(|p| (*p - centre, f(*p), weight((*p - centre).length(), re))));
         sum * gradient_prefactor(n0)
     }
 
@@ -131,23 +105,10 @@ mod tests {
             let g = DVec2::new(1200.0, -9810.0);
             for with_min in [false, true] {
                 let lin = gradient_at(c, &pts, |p| 5.0 + g.dot(p), l0, ratio, with_min);
-                assert!(
-                    (lin - g).length() < 1e-9 * g.length(),
-                    "ratio {ratio}: {lin} vs {g}"
-                );
-                let quad = gradient_at(
-                    c,
-                    &pts,
-                    |p| p.x * p.x + 3.0 * p.y * p.y,
-                    l0,
-                    ratio,
-                    with_min,
-                );
+                assert!((lin - g).length() < 1e-9 * g.length(), "ratio {ratio}: {lin} vs {g}");
+                let quad = gradient_at(c, &pts, |p| p.x * p.x + 3.0 * p.y * p.y, l0, ratio, with_min);
                 let exact = DVec2::new(2.0 * c.x, 6.0 * c.y);
-                assert!(
-                    (quad - exact).length() < 1e-9 * exact.length(),
-                    "ratio {ratio}: {quad} vs {exact}"
-                );
+                assert!((quad - exact).length() < 1e-9 * exact.length(), "ratio {ratio}: {quad} vs {exact}");
             }
         }
     }
@@ -177,11 +138,7 @@ mod tests {
             let lat = lattice_constants(ratio);
             let lambda = lat.lambda_over_l0_sq * l0 * l0;
             let f = |p: DVec2| p.length_squared();
-            let sum = laplacian_sum(
-                f(c),
-                pts.iter()
-                    .map(|p| (f(*p), weight((*p - c).length(), ratio * l0))),
-            );
+            let sum = laplacian_sum(f(c), pts.iter().map(|p| (f(*p), weight((*p - c).length(), ratio * l0))));
             let lap = sum * laplacian_prefactor(lat.n0, lambda);
             assert!((lap - 4.0).abs() < 1e-9, "ratio {ratio}: {lap}");
             let lap_paper = sum * 2.0 * crate::params::DIM / lat.n0;
@@ -197,11 +154,7 @@ mod tests {
         let lat = lattice_constants(2.0);
         let lambda = lat.lambda_over_l0_sq * l0 * l0;
         let u = |p: DVec2| DVec2::new(p.x * p.x, -2.0 * p.y * p.y);
-        let sum = laplacian_sum(
-            u(c),
-            pts.iter()
-                .map(|p| (u(*p), weight((*p - c).length(), 2.0 * l0))),
-        );
+        let sum = laplacian_sum(u(c), pts.iter().map(|p| (u(*p), weight((*p - c).length(), 2.0 * l0))));
         let lap = sum * laplacian_prefactor(lat.n0, lambda);
         // lap(x^2) = 2 but the lattice Laplacian of x^2 alone is 2 * (2 sum dx^2 w)/(lambda n0)
         // = 2 exactly only for isotropic sums, which the square lattice has: sum dx^2 w = sum dy^2 w.

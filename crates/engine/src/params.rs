@@ -1,10 +1,7 @@
 //! Resources: the method's parameters, the clock and the domain.
 
 use crate::kernel::lattice_constants;
-use crate::scene::{
-    CoarseSplit, Collision, FictitiousPressure, InterfaceForces, MAX_LEVELS, NegativePressure,
-    PressureGradientForm, Scene,
-};
+use crate::scene::{CoarseSplit, Collision, FictitiousPressure, InterfaceForces, MAX_LEVELS, NegativePressure, PressureGradientForm, Scene};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -85,13 +82,7 @@ impl MpsParams {
             interface_forces: n.interface_forces,
             coarse_split: n.coarse_split,
             levels: scene.levels.len() + 1,
-            spacing_ratio: std::array::from_fn(|k| {
-                if k <= scene.levels.len() {
-                    scene.spacing_ratio(k as u8)
-                } else {
-                    0
-                }
-            }),
+            spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
         }
     }
 
@@ -103,25 +94,13 @@ impl MpsParams {
 
     /// Kernel radius of every level, m, finest first.
     pub fn kernel_radii(&self) -> Vec<f64> {
-        (0..self.levels)
-            .map(|k| {
-                if k == 0 {
-                    self.re
-                } else {
-                    self.spacing(k as u8) * self.re / self.l0
-                }
-            })
-            .collect()
+        (0..self.levels).map(|k| if k == 0 { self.re } else { self.spacing(k as u8) * self.re / self.l0 }).collect()
     }
 
     /// Gravity at time `t`: full after the ramp, `g (1 - cos(pi t / T)) / 2` during it (smooth,
     /// so the load rises without a jerk).
     pub fn gravity_at(&self, t: f64) -> DVec2 {
-        if t >= self.gravity_ramp {
-            self.gravity
-        } else {
-            self.gravity * (0.5 * (1.0 - (std::f64::consts::PI * t / self.gravity_ramp).cos()))
-        }
+        if t >= self.gravity_ramp { self.gravity } else { self.gravity * (0.5 * (1.0 - (std::f64::consts::PI * t / self.gravity_ramp).cos())) }
     }
 
     /// Time step for the largest fluid speed `u_max` (METHOD.md sec. 1):

@@ -50,15 +50,7 @@ impl Probes {
     /// Probes of a scene, first due at `t = 0`.
     pub fn new(probes: &[Probe], every: f64) -> Self {
         Self {
-            channels: probes
-                .iter()
-                .map(|p| ProbeChannel {
-                    probe: p.clone(),
-                    pending: Vec::new(),
-                    profiles: Vec::new(),
-                    next_profile: 0,
-                })
-                .collect(),
+            channels: probes.iter().map(|p| ProbeChannel { probe: p.clone(), pending: Vec::new(), profiles: Vec::new(), next_profile: 0 }).collect(),
             every,
             next_due: 0.0,
         }
@@ -67,31 +59,13 @@ impl Probes {
 
 /// Whether the probes are due at the current time (run condition of [`sample_probes`]).
 pub fn probes_due(probes: Res<Probes>, clock: Res<SimClock>) -> bool {
-    probes
-        .channels
-        .iter()
-        .any(|c| !matches!(c.probe, Probe::Profile { .. }))
-        && clock.time + 1e-12 >= probes.next_due
+    probes.channels.iter().any(|c| !matches!(c.probe, Probe::Profile { .. })) && clock.time + 1e-12 >= probes.next_due
 }
 
 /// Takes the profiles whose time has come (at the first step end at or after it).
-pub fn sample_profiles(
-    params: Res<MpsParams>,
-    clock: Res<SimClock>,
-    table: Res<ParticleTable>,
-    mut probes: ResMut<Probes>,
-) {
+pub fn sample_profiles(params: Res<MpsParams>, clock: Res<SimClock>, table: Res<ParticleTable>, mut probes: ResMut<Probes>) {
     for ch in probes.channels.iter_mut() {
-        let Probe::Profile {
-            x_min_m,
-            x_max_m,
-            step_m,
-            times_s,
-            still_level_m,
-            window_m,
-            ..
-        } = &ch.probe
-        else {
+        let Probe::Profile { x_min_m, x_max_m, step_m, times_s, still_level_m, window_m, .. } = &ch.probe else {
             continue;
         };
         while ch.next_profile < times_s.len() && clock.time + 1e-12 >= times_s[ch.next_profile] {
@@ -101,10 +75,7 @@ pub fn sample_profiles(
             let points = (0..count)
                 .map(|k| {
                     let x = x_min_m + k as f64 * step;
-                    (
-                        x,
-                        surface_elevation(&table, &params, x, window) - still_level_m,
-                    )
+                    (x, surface_elevation(&table, &params, x, window) - still_level_m)
                 })
                 .collect();
             ch.profiles.push((times_s[ch.next_profile], points));
@@ -127,20 +98,9 @@ pub fn sample_probes(
     for ch in probes.channels.iter_mut() {
         let v = match &ch.probe {
             Probe::SurgeFront { .. } => surge_front(&table, &pairs, &params),
-            Probe::Pressure { at_m, radius_m, .. } => pressure_at(
-                &table,
-                &grid,
-                DVec2::new(at_m.0, at_m.1),
-                radius_m.unwrap_or(params.re),
-            ),
-            Probe::Gauge {
-                x_m,
-                still_level_m,
-                window_m,
-                ..
-            } => {
-                surface_elevation(&table, &params, *x_m, window_m.unwrap_or(4.0 * params.l0))
-                    - still_level_m
+            Probe::Pressure { at_m, radius_m, .. } => pressure_at(&table, &grid, DVec2::new(at_m.0, at_m.1), radius_m.unwrap_or(params.re)),
+            Probe::Gauge { x_m, still_level_m, window_m, .. } => {
+                surface_elevation(&table, &params, *x_m, window_m.unwrap_or(4.0 * params.l0)) - still_level_m
             }
             Probe::Runup { .. } => runup(&table, &params, &domain),
             Probe::Profile { .. } => continue,
@@ -192,9 +152,7 @@ pub fn surge_front(table: &ParticleTable, pairs: &PairList, params: &MpsParams) 
             front[r] = front[r].max(table.pos[i].x + 0.5 * params.spacing(table.level[i]));
         }
     }
-    let best = (0..n)
-        .filter(|&r| size[r] > 0)
-        .max_by(|&a, &b| size[a].cmp(&size[b]).then(b.cmp(&a)));
+    let best = (0..n).filter(|&r| size[r] > 0).max_by(|&a, &b| size[a].cmp(&size[b]).then(b.cmp(&a)));
     best.map_or(f64::NAN, |r| front[r])
 }
 
@@ -238,10 +196,7 @@ pub fn surface_level(table: &ParticleTable, params: &MpsParams, x: f64, columns:
             *t = t.max(p.y + 0.5 * params.spacing(table.level[k]));
         }
     }
-    top.iter()
-        .map(|t| if t.is_finite() { *t } else { 0.0 })
-        .sum::<f64>()
-        / columns as f64
+    top.iter().map(|t| if t.is_finite() { *t } else { 0.0 }).sum::<f64>() / columns as f64
 }
 
 /// Free-surface elevation at `x`, m (NaN where the window is dry): the window `window` wide
@@ -267,11 +222,7 @@ pub fn surface_elevation(table: &ParticleTable, params: &MpsParams, x: f64, wind
         }
     }
     let wet: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
-    if wet.is_empty() {
-        f64::NAN
-    } else {
-        wet.iter().sum::<f64>() / wet.len() as f64
-    }
+    if wet.is_empty() { f64::NAN } else { wet.iter().sum::<f64>() / wet.len() as f64 }
 }
 
 /// Height of the highest fluid particle within `1.5 l0` of the slope's face, m (NaN without a
@@ -280,12 +231,6 @@ pub fn runup(table: &ParticleTable, params: &MpsParams, domain: &Domain) -> f64 
     let Some(slope) = domain.slope else {
         return f64::NAN;
     };
-    let mut best = f64::NAN;
-    for (p, role) in table.pos.iter().zip(&table.role) {
-        if *role == Role::Fluid && slope.depth_below(p.x, p.y) > -1.5 * params.l0 && !(p.y <= best)
-        {
-            best = p.y;
-        }
-    }
-    best
+    let near = table.pos.iter().zip(&table.role).filter(|(p, role)| **role == Role::Fluid && slope.depth_below(p.x, p.y) > -1.5 * params.l0);
+    near.map(|(p, _)| p.y).fold(f64::NAN, f64::max)
 }

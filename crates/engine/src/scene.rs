@@ -297,9 +297,7 @@ fn default_every() -> f64 {
 
 impl Default for Output {
     fn default() -> Self {
-        Self {
-            every_s: default_every(),
-        }
+        Self { every_s: default_every() }
     }
 }
 
@@ -395,20 +393,13 @@ pub struct SceneError {
 
 impl SceneError {
     fn field(place: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            place: place.into(),
-            message: message.into(),
-        }
+        Self { place: place.into(), message: message.into() }
     }
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.place.is_empty() {
-            write!(f, "{}", self.message)
-        } else {
-            write!(f, "{}: {}", self.place, self.message)
-        }
+        if self.place.is_empty() { write!(f, "{}", self.message) } else { write!(f, "{}: {}", self.place, self.message) }
     }
 }
 
@@ -433,27 +424,15 @@ impl Scene {
     pub fn from_ron(text: &str) -> Result<Scene, SceneError> {
         ron::Options::default()
             .from_str::<Scene>(text)
-            .map_err(|e| SceneError {
-                place: format!("{}:{}", e.span.start.line, e.span.start.col),
-                message: e.code.to_string(),
-            })
+            .map_err(|e| SceneError { place: format!("{}:{}", e.span.start.line, e.span.start.col), message: e.code.to_string() })
     }
 
     /// Reads, parses and validates a scene file; errors name the file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-            place: shown.clone(),
-            message: format!("cannot read scene file: {e}"),
-        })?;
-        let scene = Scene::from_ron(&text).map_err(|e| SceneError {
-            place: format!("{shown}:{}", e.place),
-            ..e
-        })?;
-        scene.validate().map_err(|e| SceneError {
-            place: format!("{shown}: {}", e.place),
-            ..e
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError { place: shown.clone(), message: format!("cannot read scene file: {e}") })?;
+        let scene = Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}:{}", e.place), ..e })?;
+        scene.validate().map_err(|e| SceneError { place: format!("{shown}: {}", e.place), ..e })?;
         Ok(scene)
     }
 
@@ -464,56 +443,30 @@ impl Scene {
 
     /// Spacing of `level` over `l0` (1 for level 0).
     pub fn spacing_ratio(&self, level: u8) -> u32 {
-        if level == 0 {
-            1
-        } else {
-            self.levels[level as usize - 1].spacing_ratio
-        }
+        if level == 0 { 1 } else { self.levels[level as usize - 1].spacing_ratio }
     }
 
     /// Checks ranges, geometry and probes. Returns the first problem found.
     pub fn validate(&self) -> Result<(), SceneError> {
         let n = &self.numerics;
         let finite_pos = |place: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(SceneError::field(
-                    place,
-                    format!("must be a finite number > 0 (got {v})"),
-                ))
-            }
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(SceneError::field(place, format!("must be a finite number > 0 (got {v})"))) }
         };
         finite_pos("numerics.spacing_m", n.spacing_m)?;
         if !(n.kernel_ratio.is_finite() && n.kernel_ratio > 1.0) {
             return Err(SceneError::field(
                 "numerics.kernel_ratio",
-                format!(
-                    "must be > 1 (the kernel must reach past the nearest neighbour; got {})",
-                    n.kernel_ratio
-                ),
+                format!("must be > 1 (the kernel must reach past the nearest neighbour; got {})", n.kernel_ratio),
             ));
         }
         if n.kernel_ratio > 8.0 {
-            return Err(SceneError::field(
-                "numerics.kernel_ratio",
-                format!(
-                    "must be at most 8 (got {}; MPS uses 2 to 4)",
-                    n.kernel_ratio
-                ),
-            ));
+            return Err(SceneError::field("numerics.kernel_ratio", format!("must be at most 8 (got {}; MPS uses 2 to 4)", n.kernel_ratio)));
         }
         if !(n.free_surface_beta > 0.0 && n.free_surface_beta <= 1.0) {
-            return Err(SceneError::field(
-                "numerics.free_surface_beta",
-                format!("must be in (0, 1] (got {})", n.free_surface_beta),
-            ));
+            return Err(SceneError::field("numerics.free_surface_beta", format!("must be in (0, 1] (got {})", n.free_surface_beta)));
         }
         if !(n.courant > 0.0 && n.courant <= 1.0) {
-            return Err(SceneError::field(
-                "numerics.courant",
-                format!("must be in (0, 1] (got {})", n.courant),
-            ));
+            return Err(SceneError::field("numerics.courant", format!("must be in (0, 1] (got {})", n.courant)));
         }
         finite_pos("numerics.sound_speed_m_s", n.sound_speed_m_s)?;
         finite_pos("numerics.density_kg_m3", n.density_kg_m3)?;
@@ -521,29 +474,17 @@ impl Scene {
             return Err(SceneError::field("numerics.gravity_m_s2", "must be finite"));
         }
         if !(n.kinematic_viscosity_m2_s.is_finite() && n.kinematic_viscosity_m2_s >= 0.0) {
-            return Err(SceneError::field(
-                "numerics.kinematic_viscosity_m2_s",
-                format!("must be >= 0 (got {})", n.kinematic_viscosity_m2_s),
-            ));
+            return Err(SceneError::field("numerics.kinematic_viscosity_m2_s", format!("must be >= 0 (got {})", n.kinematic_viscosity_m2_s)));
         }
         if !(n.gravity_ramp_s.is_finite() && n.gravity_ramp_s >= 0.0) {
-            return Err(SceneError::field(
-                "numerics.gravity_ramp_s",
-                format!("must be >= 0 (got {})", n.gravity_ramp_s),
-            ));
+            return Err(SceneError::field("numerics.gravity_ramp_s", format!("must be >= 0 (got {})", n.gravity_ramp_s)));
         }
         if let Some(c) = &n.collision {
             if !(c.distance_ratio > 0.0 && c.distance_ratio <= 1.0) {
-                return Err(SceneError::field(
-                    "numerics.collision.distance_ratio",
-                    format!("must be in (0, 1] (got {})", c.distance_ratio),
-                ));
+                return Err(SceneError::field("numerics.collision.distance_ratio", format!("must be in (0, 1] (got {})", c.distance_ratio)));
             }
             if !(c.restitution >= 0.0 && c.restitution <= 1.0) {
-                return Err(SceneError::field(
-                    "numerics.collision.restitution",
-                    format!("must be in [0, 1] (got {})", c.restitution),
-                ));
+                return Err(SceneError::field("numerics.collision.restitution", format!("must be in [0, 1] (got {})", c.restitution)));
             }
         }
         finite_pos("end_time_s", self.end_time_s)?;
@@ -553,31 +494,13 @@ impl Scene {
         let t = &self.tank;
         finite_pos("tank.width_m", t.width_m)?;
         finite_pos("tank.height_m", t.height_m)?;
-        let nx = whole_spacings(t.width_m, l0).ok_or_else(|| {
-            SceneError::field(
-                "tank.width_m",
-                format!(
-                    "{} m is not a whole number of spacings ({:.4})",
-                    t.width_m,
-                    t.width_m / l0
-                ),
-            )
-        })?;
+        let nx = whole_spacings(t.width_m, l0)
+            .ok_or_else(|| SceneError::field("tank.width_m", format!("{} m is not a whole number of spacings ({:.4})", t.width_m, t.width_m / l0)))?;
         let ny = whole_spacings(t.height_m, l0).ok_or_else(|| {
-            SceneError::field(
-                "tank.height_m",
-                format!(
-                    "{} m is not a whole number of spacings ({:.4})",
-                    t.height_m,
-                    t.height_m / l0
-                ),
-            )
+            SceneError::field("tank.height_m", format!("{} m is not a whole number of spacings ({:.4})", t.height_m, t.height_m / l0))
         })?;
         if nx < 2 || ny < 2 {
-            return Err(SceneError::field(
-                "tank",
-                "must be at least two spacings wide and high",
-            ));
+            return Err(SceneError::field("tank", "must be at least two spacings wide and high"));
         }
         if t.wall_layers == 0 {
             return Err(SceneError::field("tank.wall_layers", "must be at least 1"));
@@ -597,119 +520,64 @@ impl Scene {
         if let Some(h) = t.headroom_m
             && !(h.is_finite() && h >= 0.0)
         {
-            return Err(SceneError::field(
-                "tank.headroom_m",
-                format!("must be >= 0 (got {h})"),
-            ));
+            return Err(SceneError::field("tank.headroom_m", format!("must be >= 0 (got {h})")));
         }
         let cells = (nx as f64) * (ny as f64 + 3.0 * t.height_m.max(0.0) / l0);
         if cells > 2.0e8 {
-            return Err(SceneError::field(
-                "tank",
-                format!("would need {cells:.3e} lattice cells: spacing too small for the tank"),
-            ));
+            return Err(SceneError::field("tank", format!("would need {cells:.3e} lattice cells: spacing too small for the tank")));
         }
 
         if self.levels.len() > MAX_LEVELS - 1 {
-            return Err(SceneError::field(
-                "levels",
-                format!(
-                    "at most {} coarser levels (got {})",
-                    MAX_LEVELS - 1,
-                    self.levels.len()
-                ),
-            ));
+            return Err(SceneError::field("levels", format!("at most {} coarser levels (got {})", MAX_LEVELS - 1, self.levels.len())));
         }
         let mut finer = vec![1u32];
         for (k, lv) in self.levels.iter().enumerate() {
             let place = format!("levels[{k}].spacing_ratio");
             let r = lv.spacing_ratio;
             if !(2..=16).contains(&r) {
-                return Err(SceneError::field(
-                    &place,
-                    format!("must be an integer from 2 to 16 (got {r})"),
-                ));
+                return Err(SceneError::field(&place, format!("must be an integer from 2 to 16 (got {r})")));
             }
             if let Some(f) = finer.iter().find(|f| r <= **f || r % **f != 0) {
-                return Err(SceneError::field(
-                    &place,
-                    format!(
-                        "{r} must be larger than and a multiple of every finer level's ratio ({f})"
-                    ),
-                ));
+                return Err(SceneError::field(&place, format!("{r} must be larger than and a multiple of every finer level's ratio ({f})")));
             }
             finer.push(r);
         }
         if !self.levels.is_empty() && n.kinematic_viscosity_m2_s > 0.0 {
-            return Err(SceneError::field(
-                "numerics.kinematic_viscosity_m2_s",
-                "viscosity is not implemented for several resolution levels yet",
-            ));
+            return Err(SceneError::field("numerics.kinematic_viscosity_m2_s", "viscosity is not implemented for several resolution levels yet"));
         }
         if self.fluid.is_empty() {
             return Err(SceneError::field("fluid", "needs at least one block"));
         }
         for (k, b) in self.fluid.iter().enumerate() {
             let place = format!("fluid[{k}]");
-            for (name, v) in [
-                ("min_m.x", b.min_m.0),
-                ("min_m.y", b.min_m.1),
-                ("max_m.x", b.max_m.0),
-                ("max_m.y", b.max_m.1),
-            ] {
+            for (name, v) in [("min_m.x", b.min_m.0), ("min_m.y", b.min_m.1), ("max_m.x", b.max_m.0), ("max_m.y", b.max_m.1)] {
                 if !v.is_finite() {
-                    return Err(SceneError::field(
-                        format!("{place}.{name}"),
-                        "must be finite",
-                    ));
+                    return Err(SceneError::field(format!("{place}.{name}"), "must be finite"));
                 }
                 if whole_spacings(v, l0).is_none() {
                     return Err(SceneError::field(
                         format!("{place}.{name}"),
-                        format!(
-                            "{v} m is not on the lattice (a whole number of spacings {l0} m; got {:.4})",
-                            v / l0
-                        ),
+                        format!("{v} m is not on the lattice (a whole number of spacings {l0} m; got {:.4})", v / l0),
                     ));
                 }
             }
             if !(b.max_m.0 > b.min_m.0 && b.max_m.1 > b.min_m.1) {
-                return Err(SceneError::field(
-                    &place,
-                    "max_m must be above and to the right of min_m",
-                ));
+                return Err(SceneError::field(&place, "max_m must be above and to the right of min_m"));
             }
             if b.level as usize > self.levels.len() {
                 return Err(SceneError::field(
                     format!("{place}.level"),
-                    format!(
-                        "level {} is not declared ({} coarser levels in `levels`)",
-                        b.level,
-                        self.levels.len()
-                    ),
+                    format!("level {} is not declared ({} coarser levels in `levels`)", b.level, self.levels.len()),
                 ));
             }
             let s = l0 * self.spacing_ratio(b.level) as f64;
-            for (name, v) in [
-                ("width", b.max_m.0 - b.min_m.0),
-                ("height", b.max_m.1 - b.min_m.1),
-            ] {
+            for (name, v) in [("width", b.max_m.0 - b.min_m.0), ("height", b.max_m.1 - b.min_m.1)] {
                 if whole_spacings(v, s).is_none() {
-                    return Err(SceneError::field(
-                        &place,
-                        format!(
-                            "{name} {v} m is not a whole number of the level's spacing {s} m ({:.4})",
-                            v / s
-                        ),
-                    ));
+                    return Err(SceneError::field(&place, format!("{name} {v} m is not a whole number of the level's spacing {s} m ({:.4})", v / s)));
                 }
             }
             let eps = LATTICE_TOL * l0;
-            if b.min_m.0 < -eps
-                || b.min_m.1 < -eps
-                || b.max_m.0 > t.width_m + eps
-                || b.max_m.1 > t.height_m + eps
-            {
+            if b.min_m.0 < -eps || b.min_m.1 < -eps || b.max_m.0 > t.width_m + eps || b.max_m.1 > t.height_m + eps {
                 return Err(SceneError::field(
                     &place,
                     format!(
@@ -733,46 +601,26 @@ impl Scene {
         for (k, p) in self.probes.iter().enumerate() {
             let place = format!("probes[{k}]");
             let name = p.name();
-            if name.is_empty()
-                || !name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-                || name.starts_with('.')
-            {
-                return Err(SceneError::field(
-                    format!("{place}.name"),
-                    format!("{name:?} is not a file name (letters, digits, '_', '-', '.')"),
-                ));
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.') || name.starts_with('.') {
+                return Err(SceneError::field(format!("{place}.name"), format!("{name:?} is not a file name (letters, digits, '_', '-', '.')")));
             }
             if names.contains(&name) {
-                return Err(SceneError::field(
-                    format!("{place}.name"),
-                    format!("{name:?} is used by another probe"),
-                ));
+                return Err(SceneError::field(format!("{place}.name"), format!("{name:?} is used by another probe")));
             }
             if name == "summary" {
-                return Err(SceneError::field(
-                    format!("{place}.name"),
-                    "\"summary\" is reserved for summary.json",
-                ));
+                return Err(SceneError::field(format!("{place}.name"), "\"summary\" is reserved for summary.json"));
             }
             names.push(name);
             if let Probe::Pressure { at_m, radius_m, .. } = p {
                 if !(at_m.0 > 0.0 && at_m.0 < t.width_m && at_m.1 > 0.0 && at_m.1 < t.height_m) {
-                    return Err(SceneError::field(
-                        format!("{place}.at_m"),
-                        format!("{at_m:?} is not inside the tank"),
-                    ));
+                    return Err(SceneError::field(format!("{place}.at_m"), format!("{at_m:?} is not inside the tank")));
                 }
                 if let Some(r) = radius_m
                     && !(r.is_finite() && *r > 0.0 && *r <= 4.0 * self.kernel_radius())
                 {
                     return Err(SceneError::field(
                         format!("{place}.radius_m"),
-                        format!(
-                            "must be in (0, 4 re] = (0, {}] m (got {r})",
-                            4.0 * self.kernel_radius()
-                        ),
+                        format!("must be in (0, 4 re] = (0, {}] m (got {r})", 4.0 * self.kernel_radius()),
                     ));
                 }
             }
@@ -780,77 +628,43 @@ impl Scene {
                 if x.is_finite() && x > 0.0 && x < t.width_m {
                     Ok(())
                 } else {
-                    Err(SceneError::field(
-                        format!("{place}.{field}"),
-                        format!("{x} m is not inside the tank (0, {}) m", t.width_m),
-                    ))
+                    Err(SceneError::field(format!("{place}.{field}"), format!("{x} m is not inside the tank (0, {}) m", t.width_m)))
                 }
             };
             let level_and_window = |still: f64, window: Option<f64>| -> Result<(), SceneError> {
                 if !(still.is_finite() && still > 0.0 && still < t.height_m) {
-                    return Err(SceneError::field(
-                        format!("{place}.still_level_m"),
-                        format!("must be in (0, {}) m (got {still})", t.height_m),
-                    ));
+                    return Err(SceneError::field(format!("{place}.still_level_m"), format!("must be in (0, {}) m (got {still})", t.height_m)));
                 }
                 if let Some(w) = window
                     && !(w.is_finite() && w >= l0 && w <= 0.25 * t.width_m)
                 {
                     return Err(SceneError::field(
                         format!("{place}.window_m"),
-                        format!(
-                            "must be from one spacing ({l0} m) to a quarter of the tank ({} m) (got {w})",
-                            0.25 * t.width_m
-                        ),
+                        format!("must be from one spacing ({l0} m) to a quarter of the tank ({} m) (got {w})", 0.25 * t.width_m),
                     ));
                 }
                 Ok(())
             };
             match p {
                 Probe::Runup { .. } if t.slope.is_none() => {
-                    return Err(SceneError::field(
-                        format!("{place}"),
-                        "a Runup probe needs a slope (tank.slope)",
-                    ));
+                    return Err(SceneError::field(place.clone(), "a Runup probe needs a slope (tank.slope)"));
                 }
-                Probe::Gauge {
-                    x_m,
-                    still_level_m,
-                    window_m,
-                    ..
-                } => {
+                Probe::Gauge { x_m, still_level_m, window_m, .. } => {
                     inside_x("x_m", *x_m)?;
                     level_and_window(*still_level_m, *window_m)?;
                 }
-                Probe::Profile {
-                    x_min_m,
-                    x_max_m,
-                    step_m,
-                    times_s,
-                    still_level_m,
-                    window_m,
-                    ..
-                } => {
+                Probe::Profile { x_min_m, x_max_m, step_m, times_s, still_level_m, window_m, .. } => {
                     inside_x("x_min_m", *x_min_m)?;
                     inside_x("x_max_m", *x_max_m)?;
                     if x_max_m <= x_min_m {
-                        return Err(SceneError::field(
-                            format!("{place}.x_max_m"),
-                            "must be larger than x_min_m",
-                        ));
+                        return Err(SceneError::field(format!("{place}.x_max_m"), "must be larger than x_min_m"));
                     }
                     let step = step_m.unwrap_or(l0);
                     if !(step.is_finite() && step >= 0.1 * l0) {
-                        return Err(SceneError::field(
-                            format!("{place}.step_m"),
-                            format!("must be at least a tenth of a spacing (got {step})"),
-                        ));
+                        return Err(SceneError::field(format!("{place}.step_m"), format!("must be at least a tenth of a spacing (got {step})")));
                     }
                     if times_s.is_empty() {
-                        return Err(SceneError::field(
-                            format!("{place}.times_s"),
-                            "needs at least one time",
-                        ));
+                        return Err(SceneError::field(format!("{place}.times_s"), "needs at least one time"));
                     }
                     for (m, &time) in times_s.iter().enumerate() {
                         if !(time.is_finite() && time >= 0.0) || (m > 0 && time <= times_s[m - 1]) {
@@ -874,25 +688,16 @@ impl Scene {
         let l0 = self.numerics.spacing_m;
         let t = &self.tank;
         let tol = 1e-6 * l0;
-        let (nx, ny) = (
-            whole_spacings(t.width_m, l0).unwrap_or(0),
-            whole_spacings(t.height_m, l0).unwrap_or(0),
-        );
+        let (nx, ny) = (whole_spacings(t.width_m, l0).unwrap_or(0), whole_spacings(t.height_m, l0).unwrap_or(0));
         let centre = |i: i64, j: i64| ((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
         if let Some(sl) = &t.slope {
             if !(sl.angle_deg.is_finite() && (5.0..=85.0).contains(&sl.angle_deg)) {
-                return Err(SceneError::field(
-                    "tank.slope.angle_deg",
-                    format!("must be from 5 to 85 degrees (got {})", sl.angle_deg),
-                ));
+                return Err(SceneError::field("tank.slope.angle_deg", format!("must be from 5 to 85 degrees (got {})", sl.angle_deg)));
             }
             if !(sl.toe_x_m.is_finite() && sl.toe_x_m > 2.0 * l0 && sl.toe_x_m < t.width_m) {
                 return Err(SceneError::field(
                     "tank.slope.toe_x_m",
-                    format!(
-                        "must be inside the tank, at least two spacings from the left wall (got {})",
-                        sl.toe_x_m
-                    ),
+                    format!("must be inside the tank, at least two spacings from the left wall (got {})", sl.toe_x_m),
                 ));
             }
             for i in 0..nx {
@@ -901,10 +706,7 @@ impl Scene {
                     if sl.depth_below(x, y).abs() < tol {
                         return Err(SceneError::field(
                             "tank.slope.toe_x_m",
-                            format!(
-                                "the face passes through the lattice point ({x:.6}, {y:.6}) m; move the toe by half a spacing ({} m)",
-                                0.5 * l0
-                            ),
+                            format!("the face passes through the lattice point ({x:.6}, {y:.6}) m; move the toe by half a spacing ({} m)", 0.5 * l0),
                         ));
                     }
                 }
@@ -914,31 +716,15 @@ impl Scene {
             let place = format!("bodies[{b}]");
             let v = &body.vertices_m;
             if v.len() < 3 || v.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
-                return Err(SceneError::field(
-                    format!("{place}.vertices_m"),
-                    "needs at least three finite corners",
-                ));
+                return Err(SceneError::field(format!("{place}.vertices_m"), "needs at least three finite corners"));
             }
             let Some(poly) = ConvexPolygon::new(v) else {
-                return Err(SceneError::field(
-                    format!("{place}.vertices_m"),
-                    "is not a convex polygon with corners in order",
-                ));
+                return Err(SceneError::field(format!("{place}.vertices_m"), "is not a convex polygon with corners in order"));
             };
             for (k, p) in v.iter().enumerate() {
-                let below = t
-                    .slope
-                    .map_or(f64::NEG_INFINITY, |sl| sl.depth_below(p.0, p.1));
-                if p.0 < -tol
-                    || p.0 > t.width_m + tol
-                    || p.1 < -tol
-                    || p.1 > t.height_m + tol
-                    || below > tol
-                {
-                    return Err(SceneError::field(
-                        format!("{place}.vertices_m[{k}]"),
-                        format!("{p:?} is not inside the tank above the slope"),
-                    ));
+                let below = t.slope.map_or(f64::NEG_INFINITY, |sl| sl.depth_below(p.0, p.1));
+                if p.0 < -tol || p.0 > t.width_m + tol || p.1 < -tol || p.1 > t.height_m + tol || below > tol {
+                    return Err(SceneError::field(format!("{place}.vertices_m[{k}]"), format!("{p:?} is not inside the tank above the slope")));
                 }
             }
             for i in 0..nx {
@@ -947,9 +733,7 @@ impl Scene {
                     if poly.on_edge(x, y, tol) {
                         return Err(SceneError::field(
                             format!("{place}.vertices_m"),
-                            format!(
-                                "an edge passes through the lattice point ({x:.6}, {y:.6}) m; move it by half a spacing"
-                            ),
+                            format!("an edge passes through the lattice point ({x:.6}, {y:.6}) m; move it by half a spacing"),
                         ));
                     }
                 }
@@ -958,46 +742,24 @@ impl Scene {
                 Motion::Fixed => {}
                 Motion::Landslide(m) => {
                     let mp = format!("{place}.motion");
-                    for (name, val) in [
-                        ("c1_m_s", m.c1_m_s),
-                        ("c2_per_s", m.c2_per_s),
-                        ("accel_time_s", m.accel_time_s),
-                    ] {
+                    for (name, val) in [("c1_m_s", m.c1_m_s), ("c2_per_s", m.c2_per_s), ("accel_time_s", m.accel_time_s)] {
                         if !(val.is_finite() && val > 0.0) {
-                            return Err(SceneError::field(
-                                format!("{mp}.{name}"),
-                                format!("must be a finite number > 0 (got {val})"),
-                            ));
+                            return Err(SceneError::field(format!("{mp}.{name}"), format!("must be a finite number > 0 (got {val})")));
                         }
                     }
-                    for (name, val) in [
-                        ("terminal_m_s", m.terminal_m_s),
-                        ("stop_drop_m", m.stop_drop_m),
-                    ] {
+                    for (name, val) in [("terminal_m_s", m.terminal_m_s), ("stop_drop_m", m.stop_drop_m)] {
                         if !(val.is_finite() && val >= 0.0) {
-                            return Err(SceneError::field(
-                                format!("{mp}.{name}"),
-                                format!("must be >= 0 (got {val})"),
-                            ));
+                            return Err(SceneError::field(format!("{mp}.{name}"), format!("must be >= 0 (got {val})")));
                         }
                     }
-                    if !(m.direction.0.is_finite()
-                        && m.direction.1.is_finite()
-                        && m.direction.1 < 0.0)
-                    {
-                        return Err(SceneError::field(
-                            format!("{mp}.direction"),
-                            format!("must point down, y < 0 (got {:?})", m.direction),
-                        ));
+                    if !(m.direction.0.is_finite() && m.direction.1.is_finite() && m.direction.1 < 0.0) {
+                        return Err(SceneError::field(format!("{mp}.direction"), format!("must point down, y < 0 (got {:?})", m.direction)));
                     }
                     let lowest = v.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
                     if m.stop_drop_m > lowest + tol {
                         return Err(SceneError::field(
                             format!("{mp}.stop_drop_m"),
-                            format!(
-                                "{} m would take the body through the bottom (lowest corner {lowest} m up)",
-                                m.stop_drop_m
-                            ),
+                            format!("{} m would take the body through the bottom (lowest corner {lowest} m up)", m.stop_drop_m),
                         ));
                     }
                 }
@@ -1005,15 +767,8 @@ impl Scene {
         }
         // Coarse blocks must not be cut by the slope or a body.
         for (k, b) in self.fluid.iter().enumerate().filter(|(_, b)| b.level > 0) {
-            let corners = [
-                (b.min_m.0, b.min_m.1),
-                (b.max_m.0, b.min_m.1),
-                (b.min_m.0, b.max_m.1),
-                (b.max_m.0, b.max_m.1),
-            ];
-            let cut_by_slope = t
-                .slope
-                .is_some_and(|sl| corners.iter().any(|c| sl.depth_below(c.0, c.1) > -tol));
+            let corners = [(b.min_m.0, b.min_m.1), (b.max_m.0, b.min_m.1), (b.min_m.0, b.max_m.1), (b.max_m.0, b.max_m.1)];
+            let cut_by_slope = t.slope.is_some_and(|sl| corners.iter().any(|c| sl.depth_below(c.0, c.1) > -tol));
             let cut_by_body = self.bodies.iter().any(|body| {
                 ConvexPolygon::new(&body.vertices_m).is_some_and(|poly| {
                     let (x0, x1) = (poly.min.0.max(b.min_m.0), poly.max.0.min(b.max_m.0));
@@ -1022,21 +777,21 @@ impl Scene {
                 })
             });
             if cut_by_slope || cut_by_body {
-                return Err(SceneError::field(
-                    format!("fluid[{k}]"),
-                    "a coarse block must lie clear of the slope and of the bodies' bounding boxes",
-                ));
+                return Err(SceneError::field(format!("fluid[{k}]"), "a coarse block must lie clear of the slope and of the bodies' bounding boxes"));
             }
         }
         Ok(())
     }
 }
 
+/// One edge of a [`ConvexPolygon`]: start corner, unit direction (inside on its left), length.
+type Edge = ((f64, f64), (f64, f64), f64);
+
 /// A convex polygon with its edges as inward half-planes.
 #[derive(Clone, Debug)]
 pub struct ConvexPolygon {
-    /// Per edge: start corner, unit direction, length.
-    edges: Vec<((f64, f64), (f64, f64), f64)>,
+    /// The edges, counter-clockwise.
+    edges: Vec<Edge>,
     /// Bounding box, m.
     pub min: (f64, f64),
     /// Bounding box, m.
@@ -1074,31 +829,18 @@ impl ConvexPolygon {
                 return None;
             }
             // Counter-clockwise order keeps the inside on the left.
-            let (start, dir) = if sense > 0.0 {
-                (a, (dx / len, dy / len))
-            } else {
-                (b, (-dx / len, -dy / len))
-            };
+            let (start, dir) = if sense > 0.0 { (a, (dx / len, dy / len)) } else { (b, (-dx / len, -dy / len)) };
             edges.push((start, dir, len));
         }
-        let min = corners.iter().fold((f64::INFINITY, f64::INFINITY), |m, p| {
-            (m.0.min(p.0), m.1.min(p.1))
-        });
-        let max = corners
-            .iter()
-            .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |m, p| {
-                (m.0.max(p.0), m.1.max(p.1))
-            });
+        let min = corners.iter().fold((f64::INFINITY, f64::INFINITY), |m, p| (m.0.min(p.0), m.1.min(p.1)));
+        let max = corners.iter().fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |m, p| (m.0.max(p.0), m.1.max(p.1)));
         Some(Self { edges, min, max })
     }
 
     /// Smallest distance of `(x, y)` inside the edges' lines, m: positive inside the polygon,
     /// negative outside.
     pub fn depth_inside(&self, x: f64, y: f64) -> f64 {
-        self.edges
-            .iter()
-            .map(|((ax, ay), (ux, uy), _)| ux * (y - ay) - uy * (x - ax))
-            .fold(f64::INFINITY, f64::min)
+        self.edges.iter().map(|((ax, ay), (ux, uy), _)| ux * (y - ay) - uy * (x - ax)).fold(f64::INFINITY, f64::min)
     }
 
     /// Whether `(x, y)` is within `tol` of an edge segment.
@@ -1170,29 +912,13 @@ mod tests {
     fn out_of_range_values_name_their_field() {
         invalid("spacing_m: 0.01", "spacing_m: -0.01", "numerics.spacing_m");
         invalid("spacing_m: 0.01", "spacing_m: 0.0", "numerics.spacing_m");
-        invalid(
-            "kernel_ratio: 2.0",
-            "kernel_ratio: 1.0",
-            "numerics.kernel_ratio",
-        );
-        invalid(
-            "free_surface_beta: 0.99",
-            "free_surface_beta: 1.5",
-            "numerics.free_surface_beta",
-        );
-        invalid(
-            "free_surface_beta: 0.99",
-            "free_surface_beta: 0.0",
-            "numerics.free_surface_beta",
-        );
+        invalid("kernel_ratio: 2.0", "kernel_ratio: 1.0", "numerics.kernel_ratio");
+        invalid("free_surface_beta: 0.99", "free_surface_beta: 1.5", "numerics.free_surface_beta");
+        invalid("free_surface_beta: 0.99", "free_surface_beta: 0.0", "numerics.free_surface_beta");
         invalid("courant: 0.5", "courant: 0.0", "numerics.courant");
         invalid("courant: 0.5", "courant: 1.01", "numerics.courant");
         invalid("max_m: (0.1, 0.1)", "max_m: (0.3, 0.1)", "outside the tank");
-        invalid(
-            "max_m: (0.1, 0.1)",
-            "max_m: (0.105, 0.1)",
-            "not on the lattice",
-        );
+        invalid("max_m: (0.1, 0.1)", "max_m: (0.105, 0.1)", "not on the lattice");
         invalid("width_m: 0.2", "width_m: 0.2055", "tank.width_m");
         invalid(
             "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",

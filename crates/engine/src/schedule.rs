@@ -25,8 +25,7 @@ use crate::diagnostics::{advance_clock, check_health};
 use crate::neighbours::{bin_particles, guard_skin};
 use crate::probes::{probes_due, sample_probes, sample_profiles};
 use crate::systems::{
-    collision, correction, equation_of_state, free_surface, gravity, multi_resolution,
-    number_density, pressure_gradient, rigid_motion, viscosity,
+    collision, correction, equation_of_state, free_surface, gravity, multi_resolution, number_density, pressure_gradient, rigid_motion, viscosity,
 };
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
@@ -136,25 +135,13 @@ pub fn step_schedule(features: Features) -> Schedule {
     chained_stages(&mut s);
     s.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
     if features.viscosity {
-        s.add_systems(
-            viscosity::viscosity_eq5
-                .in_set(MpsStep::Prediction)
-                .before(gravity::predict_with_gravity),
-        );
+        s.add_systems(viscosity::viscosity_eq5.in_set(MpsStep::Prediction).before(gravity::predict_with_gravity));
     }
-    s.add_systems(
-        (gravity::predict_with_gravity, guard_skin)
-            .chain()
-            .in_set(MpsStep::Prediction),
-    );
+    s.add_systems((gravity::predict_with_gravity, guard_skin).chain().in_set(MpsStep::Prediction));
     if features.multi_resolution {
         s.add_systems(multi_resolution::number_density_mr.in_set(MpsStep::NumberDensity));
         if features.balanced_interface_forces {
-            s.add_systems(
-                multi_resolution::symmetrize_pair_forces
-                    .in_set(MpsStep::NumberDensity)
-                    .after(multi_resolution::number_density_mr),
-            );
+            s.add_systems(multi_resolution::symmetrize_pair_forces.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
         }
     } else {
         s.add_systems(number_density::number_density_eq3.in_set(MpsStep::NumberDensity));
@@ -168,26 +155,13 @@ pub fn step_schedule(features: Features) -> Schedule {
     }
     s.add_systems(correction::pressure_correction.in_set(MpsStep::Correction));
     if features.collision {
-        s.add_systems(
-            collision::collision_model
-                .in_set(MpsStep::Correction)
-                .after(correction::pressure_correction)
-                .before(correction::write_back),
-        );
+        s.add_systems(collision::collision_model.in_set(MpsStep::Correction).after(correction::pressure_correction).before(correction::write_back));
     }
-    s.add_systems(
-        correction::write_back
-            .in_set(MpsStep::Correction)
-            .after(correction::pressure_correction),
-    );
+    s.add_systems(correction::write_back.in_set(MpsStep::Correction).after(correction::pressure_correction));
     if features.moving_bodies {
         s.add_systems(rigid_motion::prescribed_motion.in_set(MpsStep::RigidMotion));
     }
-    s.add_systems(
-        (advance_clock, check_health)
-            .chain()
-            .in_set(MpsStep::Diagnostics),
-    );
+    s.add_systems((advance_clock, check_health).chain().in_set(MpsStep::Diagnostics));
     s.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
     if features.profiles {
         s.add_systems(sample_profiles.in_set(MpsStep::Output));

@@ -14,6 +14,9 @@ use crate::systems::viscosity::ViscousScratch;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
 
+/// A profile taken: `(probe index, requested time s, (x_m, eta_m) points)`.
+pub type ProfileSample = (usize, f64, Vec<(f64, f64)>);
+
 /// A running simulation of one scene.
 pub struct Simulation {
     world: World,
@@ -34,21 +37,11 @@ impl Simulation {
         let mut world = World::new();
         world.spawn_batch(particles);
         world.spawn_batch(bodies);
-        world.insert_resource(RigidBodies {
-            bodies: scene
-                .bodies
-                .iter()
-                .map(|b| (b.name.clone(), b.motion))
-                .collect(),
-        });
+        world.insert_resource(RigidBodies { bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect() });
         world.insert_resource(params);
         world.insert_resource(domain);
         world.insert_resource(CellGrid::for_domain(&domain, &params.kernel_radii()));
-        world.insert_resource(SimClock {
-            time: 0.0,
-            dt: params.time_step(0.0),
-            step: 0,
-        });
+        world.insert_resource(SimClock { time: 0.0, dt: params.time_step(0.0), step: 0 });
         world.insert_resource(Probes::new(&scene.probes, scene.output.every_s));
         world.init_resource::<ParticleTable>();
         world.init_resource::<PairList>();
@@ -58,21 +51,14 @@ impl Simulation {
         world.init_resource::<StepStats>();
         world.init_resource::<Health>();
         world.init_resource::<StageTimers>();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start {threads} threads: {e}"))?;
         let features = Features {
             viscosity: params.nu > 0.0,
             collision: params.collision.is_some(),
             multi_resolution: params.levels > 1,
-            balanced_interface_forces: params.levels > 1
-                && params.interface_forces == InterfaceForces::Balanced,
+            balanced_interface_forces: params.levels > 1 && params.interface_forces == InterfaceForces::Balanced,
             moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
-            profiles: scene
-                .probes
-                .iter()
-                .any(|p| matches!(p, Probe::Profile { .. })),
+            profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
         };
         if features.multi_resolution {
             world.insert_resource(SelfTerms::new(params.re / params.l0));
@@ -80,12 +66,7 @@ impl Simulation {
         let mut init = initial_schedule(features);
         pool.install(|| init.run(&mut world));
         let step = step_schedule(features);
-        Ok(Self {
-            world,
-            step,
-            pool,
-            counts,
-        })
+        Ok(Self { world, step, pool, counts })
     }
 
     /// Advances one time step. On a blow-up the state is left as the bad step made it.
@@ -126,11 +107,7 @@ impl Simulation {
     /// Seconds spent in each stage so far, with the stage.
     pub fn stage_seconds(&self) -> Vec<(MpsStep, f64)> {
         let t = self.world.resource::<StageTimers>();
-        MpsStep::ALL
-            .iter()
-            .copied()
-            .zip(t.seconds.iter().copied())
-            .collect()
+        MpsStep::ALL.iter().copied().zip(t.seconds.iter().copied()).collect()
     }
 
     /// Health numbers of the last step.
@@ -155,7 +132,7 @@ impl Simulation {
 
     /// Takes the free-surface profiles taken since the last call: `(probe index, requested
     /// time, (x_m, eta_m) points)`.
-    pub fn drain_profiles(&mut self) -> Vec<(usize, f64, Vec<(f64, f64)>)> {
+    pub fn drain_profiles(&mut self) -> Vec<ProfileSample> {
         let mut probes = self.world.resource_mut::<Probes>();
         let mut out = Vec::new();
         for (k, ch) in probes.channels.iter_mut().enumerate() {

@@ -13,10 +13,7 @@ pub struct StageTimers {
 
 impl Default for StageTimers {
     fn default() -> Self {
-        Self {
-            seconds: [0.0; crate::schedule::MpsStep::ALL.len()],
-            last: Instant::now(),
-        }
+        Self { seconds: [0.0; crate::schedule::MpsStep::ALL.len()], last: Instant::now() }
     }
 }
 

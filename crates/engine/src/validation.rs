@@ -18,10 +18,7 @@ pub fn read_xy_csv(text: &str) -> Result<Vec<(f64, f64)>, String> {
         }
         let mut it = line.split(',');
         let parse = |s: Option<&str>| -> Result<f64, String> {
-            s.ok_or_else(|| format!("line {}: expected two columns", k + 1))?
-                .trim()
-                .parse::<f64>()
-                .map_err(|e| format!("line {}: {e}", k + 1))
+            s.ok_or_else(|| format!("line {}: expected two columns", k + 1))?.trim().parse::<f64>().map_err(|e| format!("line {}: {e}", k + 1))
         };
         rows.push((parse(it.next())?, parse(it.next())?));
     }
@@ -49,16 +46,11 @@ pub fn front_dimensionless(front: &[(f64, f64)], a: f64, g: f64) -> Vec<(f64, f6
 /// RMS of `Z_sim(T) - Z_data` over the data points with `T <= t_max`, the simulated series
 /// interpolated at the data's `T`. Also returns the number of points used. Points beyond the
 /// simulated range are an error (the run was too short).
-pub fn rms_against(
-    sim: &[(f64, f64)],
-    data: &[(f64, f64)],
-    t_max: f64,
-) -> Result<(f64, usize), String> {
+pub fn rms_against(sim: &[(f64, f64)], data: &[(f64, f64)], t_max: f64) -> Result<(f64, usize), String> {
     let mut sum = 0.0;
     let mut n = 0;
     for (t, z) in data.iter().filter(|(t, _)| *t <= t_max) {
-        let s = interpolate(sim, *t)
-            .ok_or_else(|| format!("T = {t} is outside the simulated series"))?;
+        let s = interpolate(sim, *t).ok_or_else(|| format!("T = {t} is outside the simulated series"))?;
         sum += (s - z).powi(2);
         n += 1;
     }
@@ -113,25 +105,13 @@ pub fn first_probe_series(scene: &Scene, threads: usize, until_s: f64) -> Result
     let mut sim = Simulation::new(scene, threads)?;
     let mut series = Vec::new();
     let start = std::time::Instant::now();
-    let mut take = |sim: &mut Simulation| {
-        series.extend(
-            sim.drain_probe_samples()
-                .into_iter()
-                .filter(|s| s.0 == 0)
-                .map(|(_, t, v)| (t, v)),
-        )
-    };
+    let mut take = |sim: &mut Simulation| series.extend(sim.drain_probe_samples().into_iter().filter(|s| s.0 == 0).map(|(_, t, v)| (t, v)));
     take(&mut sim);
     while sim.time() < until_s {
         sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
         take(&mut sim);
     }
-    Ok(ProbeRun {
-        series,
-        steps: sim.steps(),
-        particles: sim.counts().total(),
-        wall_s: start.elapsed().as_secs_f64(),
-    })
+    Ok(ProbeRun { series, steps: sim.steps(), particles: sim.counts().total(), wall_s: start.elapsed().as_secs_f64() })
 }
 
 /// The still-water figures (issue 2's bounds): the first probe (a pressure probe) against
@@ -175,10 +155,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
     let width = scene.tank.width_m;
     let Some(Probe::Pressure { at_m, .. }) = scene.probes.first() else {
-        return Err(format!(
-            "{}: the first probe must be a pressure probe",
-            scene.name
-        ));
+        return Err(format!("{}: the first probe must be a pressure probe", scene.name));
     };
     let g = -scene.numerics.gravity_m_s2.1;
     let rho_g_h = scene.numerics.density_kg_m3 * g * (depth - at_m.1);
@@ -186,11 +163,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let end = scene.end_time_s;
     let mut late = Vec::new();
     let (mut level, mut escape, mut outside, mut speed) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    let is_gauge: Vec<bool> = scene
-        .probes
-        .iter()
-        .map(|p| matches!(p, Probe::Gauge { .. }))
-        .collect();
+    let is_gauge: Vec<bool> = scene.probes.iter().map(|p| matches!(p, Probe::Gauge { .. })).collect();
     let mut gauge: Option<f64> = None;
     while sim.time() < end - 1e-12 {
         sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
@@ -203,11 +176,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
             }
             if is_gauge[k] {
                 // A dry gauge (NaN) is as bad as it gets.
-                gauge = Some(if p.is_finite() {
-                    gauge.unwrap_or(0.0).max(p.abs())
-                } else {
-                    f64::INFINITY
-                });
+                gauge = Some(if p.is_finite() { gauge.unwrap_or(0.0).max(p.abs()) } else { f64::INFINITY });
             }
         }
         if sim.steps().is_multiple_of(50) {
@@ -230,10 +199,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     }
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
-    let momentum = (0..t.len())
-        .filter(|&i| t.role[i] == Role::Fluid)
-        .map(|i| t.vel[i] * p.rho0 * p.spacing(t.level[i]).powi(2))
-        .sum();
+    let momentum = (0..t.len()).filter(|&i| t.role[i] == Role::Fluid).map(|i| t.vel[i] * p.rho0 * p.spacing(t.level[i]).powi(2)).sum();
     Ok(StillWater {
         probe_mean_pa: late.iter().sum::<f64>() / late.len() as f64,
         rho_g_h_pa: rho_g_h,
@@ -273,11 +239,7 @@ impl LandslideRun {
     /// Time and height of the largest elevation of gauge `name` at or after `from_s`.
     pub fn peak(&self, name: &str, from_s: f64) -> Option<(f64, f64)> {
         let (_, series) = self.gauges.iter().find(|(n, _)| n == name)?;
-        series
-            .iter()
-            .copied()
-            .filter(|(t, e)| *t >= from_s - 1e-9 && e.is_finite())
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+        series.iter().copied().filter(|(t, e)| *t >= from_s - 1e-9 && e.is_finite()).max_by(|a, b| a.1.total_cmp(&b.1))
     }
 }
 
@@ -287,21 +249,12 @@ pub fn profile_difference(a: &[(f64, f64)], b: &[(f64, f64)]) -> Result<(f64, f6
     if a.len() != b.len() {
         return Err(format!("profiles of {} and {} points", a.len(), b.len()));
     }
-    let d: Vec<(f64, f64)> = a
-        .iter()
-        .zip(b)
-        .filter(|(p, q)| p.1.is_finite() && q.1.is_finite())
-        .map(|(p, q)| (p.0, p.1 - q.1))
-        .collect();
+    let d: Vec<(f64, f64)> = a.iter().zip(b).filter(|(p, q)| p.1.is_finite() && q.1.is_finite()).map(|(p, q)| (p.0, p.1 - q.1)).collect();
     if d.is_empty() {
         return Err("no point is wet in both profiles".into());
     }
     let rms = (d.iter().map(|(_, v)| v * v).sum::<f64>() / d.len() as f64).sqrt();
-    let (x, worst) = d
-        .iter()
-        .copied()
-        .max_by(|p, q| p.1.abs().total_cmp(&q.1.abs()))
-        .unwrap();
+    let (x, worst) = d.iter().copied().max_by(|p, q| p.1.abs().total_cmp(&q.1.abs())).unwrap();
     Ok((rms, worst.abs(), x))
 }
 
@@ -324,16 +277,8 @@ pub fn landslide_run(scene: &Scene, threads: usize, until_s: f64) -> Result<Land
         .map(|v| DVec2::new(v.0, v.1))
         .max_by(|a, b| a.y.total_cmp(&b.y))
         .ok_or("the body has no corner on the slope")?;
-    let names: Vec<Option<String>> = scene
-        .probes
-        .iter()
-        .map(|p| matches!(p, Probe::Gauge { .. }).then(|| p.name().to_string()))
-        .collect();
-    let mut gauges: Vec<(String, Vec<(f64, f64)>)> = names
-        .iter()
-        .flatten()
-        .map(|n| (n.clone(), Vec::new()))
-        .collect();
+    let names: Vec<Option<String>> = scene.probes.iter().map(|p| matches!(p, Probe::Gauge { .. }).then(|| p.name().to_string())).collect();
+    let mut gauges: Vec<(String, Vec<(f64, f64)>)> = names.iter().flatten().map(|n| (n.clone(), Vec::new())).collect();
     let mut profiles = Vec::new();
     let mut strike = None;
     let mut slope_force = Vec::new();
@@ -341,38 +286,28 @@ pub fn landslide_run(scene: &Scene, threads: usize, until_s: f64) -> Result<Land
     let threshold = scene.numerics.density_kg_m3 * g * (2.0 * l0) * (2.0 * l0);
     let mut sim = Simulation::new(scene, threads)?;
     let start = std::time::Instant::now();
-    let mut take =
-        |sim: &mut Simulation, strike: &mut Option<f64>, slope_force: &mut Vec<(f64, f64)>| {
-            let samples = sim.drain_probe_samples();
-            let sampled = !samples.is_empty();
-            for (k, t, v) in samples {
-                if let Some(name) = &names[k] {
-                    gauges
-                        .iter_mut()
-                        .find(|(n, _)| n == name)
-                        .unwrap()
-                        .1
-                        .push((t, v));
-                }
+    let mut take = |sim: &mut Simulation, strike: &mut Option<f64>, slope_force: &mut Vec<(f64, f64)>| {
+        let samples = sim.drain_probe_samples();
+        let sampled = !samples.is_empty();
+        for (k, t, v) in samples {
+            if let Some(name) = &names[k] {
+                gauges.iter_mut().find(|(n, _)| n == name).unwrap().1.push((t, v));
             }
-            profiles.extend(sim.drain_profiles().into_iter().map(|(_, t, v)| (t, v)));
-            if sampled {
-                let c = corner + body.motion.kinematics().displacement(sim.time());
-                let t = sim.world().resource::<ParticleTable>();
-                let force: f64 = (0..t.len())
-                    .filter(|&i| {
-                        t.role[i] == Role::Wall
-                            && slope.depth_below(t.pos[i].x, t.pos[i].y) > 0.0
-                            && t.pos[i].y > c.y + 2.0 * l0
-                    })
-                    .map(|i| t.p[i] * l0)
-                    .sum();
-                slope_force.push((sim.time(), force));
-                if strike.is_none() && force > threshold {
-                    *strike = Some(sim.time());
-                }
+        }
+        profiles.extend(sim.drain_profiles().into_iter().map(|(_, t, v)| (t, v)));
+        if sampled {
+            let c = corner + body.motion.kinematics().displacement(sim.time());
+            let t = sim.world().resource::<ParticleTable>();
+            let force: f64 = (0..t.len())
+                .filter(|&i| t.role[i] == Role::Wall && slope.depth_below(t.pos[i].x, t.pos[i].y) > 0.0 && t.pos[i].y > c.y + 2.0 * l0)
+                .map(|i| t.p[i] * l0)
+                .sum();
+            slope_force.push((sim.time(), force));
+            if strike.is_none() && force > threshold {
+                *strike = Some(sim.time());
             }
-        };
+        }
+    };
     take(&mut sim, &mut strike, &mut slope_force);
     while sim.time() < until_s - 1e-12 {
         sim.step().map_err(|b| format!("{}: {b}", scene.name))?;

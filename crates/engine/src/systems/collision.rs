@@ -37,47 +37,37 @@ pub fn collision_model(
     let du = &mut scratch.0;
     du.resize(t.len(), DVec2::ZERO);
     let (pos, vel, role, level) = (&t.pos, &t.vel, &t.role, &t.level);
-    du.par_chunks_mut(BLOCK)
-        .zip(pairs.blocks.par_iter())
-        .for_each(|(out, blk)| {
-            for (k, d) in out.iter_mut().enumerate() {
-                let i = blk.first + k;
-                *d = DVec2::ZERO;
-                if role[i] != Role::Fluid {
-                    continue;
-                }
-                let si = p.spacing(level[i]);
-                for &j in blk.of(k).0 {
-                    let j = j as usize;
-                    let r = pos[j] - pos[i];
-                    let r2 = r.length_squared();
-                    let sj = p.spacing(level[j]);
-                    // Hosts closer than this bring their fictitious particles closer than
-                    // `distance_ratio` of the finer spacing (along an axis); for one level it is
-                    // `distance_ratio * l0`. Masses go as spacing^2.
-                    let dc = 0.5 * (si + sj) - (1.0 - c.distance_ratio) * si.min(sj);
-                    let dc2 = dc * dc;
-                    if r2 < dc2 && r2 > 0.0 {
-                        let approach = (vel[i] - vel[j]).dot(r);
-                        if approach > 0.0 {
-                            let share = if role[j] == Role::Fluid {
-                                sj * sj / (si * si + sj * sj)
-                            } else {
-                                1.0
-                            };
-                            *d -= r * ((1.0 + c.restitution) * share * approach / r2);
-                        }
+    du.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
+        for (k, d) in out.iter_mut().enumerate() {
+            let i = blk.first + k;
+            *d = DVec2::ZERO;
+            if role[i] != Role::Fluid {
+                continue;
+            }
+            let si = p.spacing(level[i]);
+            for &j in blk.of(k).0 {
+                let j = j as usize;
+                let r = pos[j] - pos[i];
+                let r2 = r.length_squared();
+                let sj = p.spacing(level[j]);
+                // Hosts closer than this bring their fictitious particles closer than
+                // `distance_ratio` of the finer spacing (along an axis); for one level it is
+                // `distance_ratio * l0`. Masses go as spacing^2.
+                let dc = 0.5 * (si + sj) - (1.0 - c.distance_ratio) * si.min(sj);
+                let dc2 = dc * dc;
+                if r2 < dc2 && r2 > 0.0 {
+                    let approach = (vel[i] - vel[j]).dot(r);
+                    if approach > 0.0 {
+                        let share = if role[j] == Role::Fluid { sj * sj / (si * si + sj * sj) } else { 1.0 };
+                        *d -= r * ((1.0 + c.restitution) * share * approach / r2);
                     }
                 }
             }
-        });
+        }
+    });
     let dt = clock.dt;
-    t.vel
-        .par_iter_mut()
-        .zip(t.pos.par_iter_mut())
-        .zip(du.par_iter())
-        .for_each(|((u, x), d)| {
-            *u += *d;
-            *x += *d * dt;
-        });
+    t.vel.par_iter_mut().zip(t.pos.par_iter_mut()).zip(du.par_iter()).for_each(|((u, x), d)| {
+        *u += *d;
+        *x += *d * dt;
+    });
 }

@@ -9,48 +9,26 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 /// Applies the pressure correction to fluid particles.
-pub fn pressure_correction(
-    params: Res<MpsParams>,
-    clock: Res<SimClock>,
-    mut table: ResMut<ParticleTable>,
-) {
+pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut table: ResMut<ParticleTable>) {
     let dt = clock.dt;
     let k = -dt / params.rho0;
     let t = &mut *table;
-    t.pos
-        .par_iter_mut()
-        .zip(t.vel.par_iter_mut())
-        .zip(t.grad_p.par_iter())
-        .zip(t.role.par_iter())
-        .for_each(|(((x, u), g), role)| {
-            if *role == Role::Fluid {
-                let du = *g * k;
-                *u += du;
-                *x += du * dt;
-            }
-        });
+    t.pos.par_iter_mut().zip(t.vel.par_iter_mut()).zip(t.grad_p.par_iter()).zip(t.role.par_iter()).for_each(|(((x, u), g), role)| {
+        if *role == Role::Fluid {
+            let du = *g * k;
+            *u += du;
+            *x += du * dt;
+        }
+    });
 }
 
 /// Writes the table back into the components (positions, velocities, pressure, number density,
 /// free-surface flag). Walks the query in the order [`crate::neighbours::bin_particles`] read it.
 pub fn write_back(
     table: Res<ParticleTable>,
-    mut particles: Query<(
-        Entity,
-        &mut Position,
-        &mut Velocity,
-        &mut Pressure,
-        &mut NumberDensity,
-        &mut FreeSurface,
-    )>,
+    mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
 ) {
-    type Row<'a> = (
-        Mut<'a, Position>,
-        Mut<'a, Velocity>,
-        Mut<'a, Pressure>,
-        Mut<'a, NumberDensity>,
-        Mut<'a, FreeSurface>,
-    );
+    type Row<'a> = (Mut<'a, Position>, Mut<'a, Velocity>, Mut<'a, Pressure>, Mut<'a, NumberDensity>, Mut<'a, FreeSurface>);
     let copy = |s: usize, (mut x, mut u, mut p, mut n, mut fs): Row| {
         x.0 = table.pos[s];
         u.0 = table.vel[s];
@@ -61,9 +39,7 @@ pub fn write_back(
     let mut in_order = true;
     for (q, (e, x, u, p, n, fs)) in particles.iter_mut().enumerate() {
         match table.slot_of_query.get(q) {
-            Some(&slot) if table.entity[slot as usize] == e => {
-                copy(slot as usize, (x, u, p, n, fs))
-            }
+            Some(&slot) if table.entity[slot as usize] == e => copy(slot as usize, (x, u, p, n, fs)),
             _ => {
                 in_order = false;
                 break;

@@ -26,17 +26,9 @@ pub fn tait_pressure(n: f64, params: &MpsParams) -> f64 {
 pub fn equation_of_state_eq7(params: Res<MpsParams>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     let params = *params;
-    t.p.par_iter_mut()
-        .zip(&t.n)
-        .zip(&t.free_surface)
-        .zip(&t.role)
-        .for_each(|(((p, n), fs), role)| {
-            *p = if role.has_pressure() && !*fs {
-                tait_pressure(*n, &params)
-            } else {
-                0.0
-            };
-        });
+    t.p.par_iter_mut().zip(&t.n).zip(&t.free_surface).zip(&t.role).for_each(|(((p, n), fs), role)| {
+        *p = if role.has_pressure() && !*fs { tait_pressure(*n, &params) } else { 0.0 };
+    });
 }
 
 #[cfg(test)]

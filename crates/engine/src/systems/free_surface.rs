@@ -16,13 +16,9 @@ pub fn is_free_surface(n: f64, beta: f64, n0: f64) -> bool {
 pub fn free_surface_eq8(params: Res<MpsParams>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     let threshold = params.beta * params.n0;
-    t.free_surface
-        .par_iter_mut()
-        .zip(&t.n)
-        .zip(&t.role)
-        .for_each(|((fs, n), role)| {
-            *fs = role.has_pressure() && *n < threshold;
-        });
+    t.free_surface.par_iter_mut().zip(&t.n).zip(&t.role).for_each(|((fs, n), role)| {
+        *fs = role.has_pressure() && *n < threshold;
+    });
 }
 
 #[cfg(test)]

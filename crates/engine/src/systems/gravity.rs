@@ -11,22 +11,14 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 /// Adds gravity and moves fluid particles to their predicted positions.
-pub fn predict_with_gravity(
-    params: Res<MpsParams>,
-    clock: Res<SimClock>,
-    mut table: ResMut<ParticleTable>,
-) {
+pub fn predict_with_gravity(params: Res<MpsParams>, clock: Res<SimClock>, mut table: ResMut<ParticleTable>) {
     let dt = clock.dt;
     let dv = params.gravity_at(clock.time) * dt;
     let t = &mut *table;
-    t.pos
-        .par_iter_mut()
-        .zip(t.vel.par_iter_mut())
-        .zip(t.role.par_iter())
-        .for_each(|((x, u), role)| {
-            if *role == Role::Fluid {
-                *u += dv;
-                *x += *u * dt;
-            }
-        });
+    t.pos.par_iter_mut().zip(t.vel.par_iter_mut()).zip(t.role.par_iter()).for_each(|((x, u), role)| {
+        if *role == Role::Fluid {
+            *u += dv;
+            *x += *u * dt;
+        }
+    });
 }

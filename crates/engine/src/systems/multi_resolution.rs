@@ -46,10 +46,7 @@ use std::f64::consts::FRAC_1_SQRT_2;
 #[inline]
 pub fn fictitious_offsets(alpha: u32, s: f64) -> impl Iterator<Item = DVec2> {
     let half = 0.5 * alpha as f64;
-    (0..alpha).flat_map(move |ky| {
-        (0..alpha)
-            .map(move |kx| DVec2::new((kx as f64 + 0.5 - half) * s, (ky as f64 + 0.5 - half) * s))
-    })
+    (0..alpha).flat_map(move |ky| (0..alpha).map(move |kx| DVec2::new((kx as f64 + 0.5 - half) * s, (ky as f64 + 0.5 - half) * s)))
 }
 
 /// The self term of Eq. 16 for a host split into `alpha^2` fictitious particles, with the
@@ -89,24 +86,12 @@ pub struct PairTerm {
 /// `ghat = rho0 g`, Pa/m, for the hydrostatic terms `h` and `hm`, or zero when they are not
 /// wanted (then two hosts split alike take a faster route with the same sums).
 #[inline]
-pub fn pair_term(
-    xi: DVec2,
-    alpha_i: u32,
-    xj: DVec2,
-    alpha_j: u32,
-    s_f: f64,
-    re_f: f64,
-    ghat: DVec2,
-) -> PairTerm {
+pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_f: f64, ghat: DVec2) -> PairTerm {
     if alpha_i == 1 && alpha_j == 1 {
         let r = xj - xi;
         let r2 = r.length_squared();
         let w = weight(r2.sqrt(), re_f);
-        return PairTerm {
-            w,
-            g: if w > 0.0 { r * (w / r2) } else { DVec2::ZERO },
-            ..Default::default()
-        };
+        return PairTerm { w, g: if w > 0.0 { r * (w / r2) } else { DVec2::ZERO }, ..Default::default() };
     }
     let mut t = PairTerm::default();
     if alpha_i == alpha_j && ghat == DVec2::ZERO {
@@ -128,11 +113,7 @@ pub fn pair_term(
             }
         }
         let mean = 1.0 / (alpha_i * alpha_i) as f64;
-        return PairTerm {
-            w: t.w * mean,
-            g: t.g * mean,
-            ..Default::default()
-        };
+        return PairTerm { w: t.w * mean, g: t.g * mean, ..Default::default() };
     }
     let hydrostatic = ghat != DVec2::ZERO;
     for ok in fictitious_offsets(alpha_i, s_f) {
@@ -153,12 +134,7 @@ pub fn pair_term(
         }
     }
     let mean = 1.0 / (alpha_i * alpha_i) as f64;
-    PairTerm {
-        w: t.w * mean,
-        g: t.g * mean,
-        h: t.h * mean,
-        hm: t.hm * mean,
-    }
+    PairTerm { w: t.w * mean, g: t.g * mean, h: t.h * mean, hm: t.hm * mean }
 }
 
 /// Eq. 16's self terms for every possible split ratio, and the kernel ratio.
@@ -171,17 +147,7 @@ pub struct SelfTerms {
 impl SelfTerms {
     /// Self terms for a kernel radius of `kernel_ratio` spacings.
     pub fn new(kernel_ratio: f64) -> Self {
-        Self {
-            self_n: (0..=16)
-                .map(|a| {
-                    if a < 2 {
-                        0.0
-                    } else {
-                        self_number_density(a, kernel_ratio)
-                    }
-                })
-                .collect(),
-        }
+        Self { self_n: (0..=16).map(|a| if a < 2 { 0.0 } else { self_number_density(a, kernel_ratio) }).collect() }
     }
 }
 
@@ -201,15 +167,7 @@ impl Scan<'_> {
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
     /// neighbour when `merge`; returns `scale` times its number density (self term included).
-    fn route(
-        &self,
-        i: usize,
-        li: usize,
-        lf: usize,
-        scale: f64,
-        merge: bool,
-        out: &mut Vec<(u32, PairTerm)>,
-    ) -> f64 {
+    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>) -> f64 {
         let (p, pos) = (&self.p, self.pos);
         let (xi, si) = (pos[i], p.spacing(li as u8));
         let s_f = p.spacing(lf as u8);
@@ -222,36 +180,26 @@ impl Scan<'_> {
             // Largest host distance at which the pair's (fictitious) particles meet.
             let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
             let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
-            self.grid
-                .for_each_on_level_near(lj, self.binned[i], cells, |j| {
-                    if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
-                        return;
-                    }
-                    let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat);
-                    if t.w > 0.0 {
-                        sum += t.w;
-                        let t = PairTerm {
-                            w: t.w * scale,
-                            g: t.g * scale,
-                            h: t.h * scale,
-                            hm: t.hm * scale,
-                        };
-                        let existing = if merge {
-                            out.iter_mut().find(|(k, _)| *k as usize == j)
-                        } else {
-                            None
-                        };
-                        match existing {
-                            Some((_, e)) => {
-                                e.w += t.w;
-                                e.g += t.g;
-                                e.h += t.h;
-                                e.hm += t.hm;
-                            }
-                            None => out.push((j as u32, t)),
+            self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
+                if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
+                    return;
+                }
+                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat);
+                if t.w > 0.0 {
+                    sum += t.w;
+                    let t = PairTerm { w: t.w * scale, g: t.g * scale, h: t.h * scale, hm: t.hm * scale };
+                    let existing = if merge { out.iter_mut().find(|(k, _)| *k as usize == j) } else { None };
+                    match existing {
+                        Some((_, e)) => {
+                            e.w += t.w;
+                            e.g += t.g;
+                            e.h += t.h;
+                            e.hm += t.hm;
                         }
+                        None => out.push((j as u32, t)),
                     }
-                });
+                }
+            });
         }
         if alpha_i > 1 {
             sum += self.selfs.self_n[alpha_i as usize];
@@ -279,113 +227,80 @@ pub fn number_density_mr(
     t.scale_level.resize(t.len(), 0);
     t.split_weight.resize(t.len(), 0.0);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
-    let scan = Scan {
-        p,
-        ratio,
-        margin,
-        ghat: if hydrostatic {
-            p.gravity * p.rho0
-        } else {
-            DVec2::ZERO
-        },
-        grid: &grid,
-        pos,
-        binned,
-        selfs: &selfs,
-    };
-    let outputs =
-        t.n.par_chunks_mut(BLOCK)
-            .zip(t.scale_level.par_chunks_mut(BLOCK))
-            .zip(t.split_weight.par_chunks_mut(BLOCK));
-    pairs
-        .blocks
-        .par_iter_mut()
-        .zip(outputs)
-        .enumerate()
-        .for_each(|(b, (blk, ((n_out, scale_out), weight_out)))| {
-            blk.first = b * BLOCK;
-            blk.offsets.clear();
-            blk.j.clear();
-            blk.w.clear();
-            blk.g.clear();
-            blk.h.clear();
-            blk.offsets.push(0);
-            let mut local: Vec<(u32, PairTerm)> = Vec::with_capacity(64);
-            for (k, n_i) in n_out.iter_mut().enumerate() {
-                let i = blk.first + k;
-                *n_i = 0.0;
-                scale_out[k] = level[i];
-                weight_out[k] = 1.0;
-                if role[i].is_ghost() {
-                    blk.offsets.push(blk.j.len() as u32);
-                    continue;
-                }
-                let (li, xi, bi) = (level[i] as usize, pos[i], binned[i]);
-                let si = p.spacing(li as u8);
-                // s_f(i): the finest level with a particle within i's own kernel (the paper's "a
-                // large particle with at least one small neighbour"), or close enough to reach one
-                // of i's fictitious particles at its own scale. Splitting only on the second
-                // criterion leaves a coarse particle blind to a wall or to fine fluid inside its
-                // kernel: its n drops, and jumps back when it comes close enough to be split.
-                // `Blended` looks one spacing further and blends the two routes over that band.
-                let blend = if p.coarse_split == CoarseSplit::Blended {
-                    si
-                } else {
-                    0.0
-                };
-                let finest_to_search = if p.coarse_split == CoarseSplit::Always {
-                    0
-                } else {
-                    li
-                };
-                let mut lf = finest_to_search;
-                let mut lambda = if lf < li { 1.0 } else { 0.0 };
-                'finer: for lj in 0..finest_to_search {
-                    let sj = p.spacing(lj as u8);
-                    let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
-                    let reach_r = split_r + blend;
-                    let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
-                    let mut nearest2 = f64::INFINITY;
-                    grid.for_each_on_level_near(lj, bi, cells, |j| {
-                        nearest2 = nearest2.min((pos[j] - xi).length_squared());
-                    });
-                    if nearest2 < reach_r * reach_r {
-                        lf = lj;
-                        // Smoothstep from 1 at the split radius to 0 one spacing beyond it.
-                        let x = if blend > 0.0 {
-                            ((nearest2.sqrt() - split_r) / blend).clamp(0.0, 1.0)
-                        } else {
-                            0.0
-                        };
-                        lambda = 1.0 - x * x * (3.0 - 2.0 * x);
-                        break 'finer;
-                    }
-                }
-                scale_out[k] = lf as u8;
-                weight_out[k] = lambda;
-                local.clear();
-                let mut n = 0.0;
-                if lambda < 1.0 {
-                    n += scan.route(i, li, li, 1.0 - lambda, false, &mut local);
-                }
-                if lambda > 0.0 {
-                    n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local);
-                }
-                *n_i = n;
-                for (j, term) in &local {
-                    blk.j.push(*j);
-                    blk.w.push(term.w);
-                    blk.g.push(term.g);
-                    if hydrostatic {
-                        blk.h.push(match p.pressure_gradient {
-                            PressureGradientForm::Symmetric => term.h,
-                            PressureGradientForm::MinimumPressure => term.hm,
-                        });
-                    }
-                }
+    let scan = Scan { p, ratio, margin, ghat: if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO }, grid: &grid, pos, binned, selfs: &selfs };
+    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.scale_level.par_chunks_mut(BLOCK)).zip(t.split_weight.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, scale_out), weight_out)))| {
+        blk.first = b * BLOCK;
+        blk.offsets.clear();
+        blk.j.clear();
+        blk.w.clear();
+        blk.g.clear();
+        blk.h.clear();
+        blk.offsets.push(0);
+        let mut local: Vec<(u32, PairTerm)> = Vec::with_capacity(64);
+        for (k, n_i) in n_out.iter_mut().enumerate() {
+            let i = blk.first + k;
+            *n_i = 0.0;
+            scale_out[k] = level[i];
+            weight_out[k] = 1.0;
+            if role[i].is_ghost() {
                 blk.offsets.push(blk.j.len() as u32);
+                continue;
             }
-        });
+            let (li, xi, bi) = (level[i] as usize, pos[i], binned[i]);
+            let si = p.spacing(li as u8);
+            // s_f(i): the finest level with a particle within i's own kernel (the paper's "a
+            // large particle with at least one small neighbour"), or close enough to reach one
+            // of i's fictitious particles at its own scale. Splitting only on the second
+            // criterion leaves a coarse particle blind to a wall or to fine fluid inside its
+            // kernel: its n drops, and jumps back when it comes close enough to be split.
+            // `Blended` looks one spacing further and blends the two routes over that band.
+            let blend = if p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
+            let finest_to_search = if p.coarse_split == CoarseSplit::Always { 0 } else { li };
+            let mut lf = finest_to_search;
+            let mut lambda = if lf < li { 1.0 } else { 0.0 };
+            'finer: for lj in 0..finest_to_search {
+                let sj = p.spacing(lj as u8);
+                let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
+                let reach_r = split_r + blend;
+                let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
+                let mut nearest2 = f64::INFINITY;
+                grid.for_each_on_level_near(lj, bi, cells, |j| {
+                    nearest2 = nearest2.min((pos[j] - xi).length_squared());
+                });
+                if nearest2 < reach_r * reach_r {
+                    lf = lj;
+                    // Smoothstep from 1 at the split radius to 0 one spacing beyond it.
+                    let x = if blend > 0.0 { ((nearest2.sqrt() - split_r) / blend).clamp(0.0, 1.0) } else { 0.0 };
+                    lambda = 1.0 - x * x * (3.0 - 2.0 * x);
+                    break 'finer;
+                }
+            }
+            scale_out[k] = lf as u8;
+            weight_out[k] = lambda;
+            local.clear();
+            let mut n = 0.0;
+            if lambda < 1.0 {
+                n += scan.route(i, li, li, 1.0 - lambda, false, &mut local);
+            }
+            if lambda > 0.0 {
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local);
+            }
+            *n_i = n;
+            for (j, term) in &local {
+                blk.j.push(*j);
+                blk.w.push(term.w);
+                blk.g.push(term.g);
+                if hydrostatic {
+                    blk.h.push(match p.pressure_gradient {
+                        PressureGradientForm::Symmetric => term.h,
+                        PressureGradientForm::MinimumPressure => term.hm,
+                    });
+                }
+            }
+            blk.offsets.push(blk.j.len() as u32);
+        }
+    });
 }
 
 /// Makes the gradient's pair factors momentum-conserving where the two particles of a pair
@@ -397,11 +312,7 @@ pub fn number_density_mr(
 /// evaluated at the same scale on both sides (every fine-coarse pair: Eqs. 9 and 10 sum the
 /// same fictitious pairs) already balance and are left alone. Scheduled unless the scene asks
 /// for `interface_forces: Paper` (see docs/method-choices.md).
-pub fn symmetrize_pair_forces(
-    params: Res<MpsParams>,
-    mut pairs: ResMut<PairList>,
-    table: Res<ParticleTable>,
-) {
+pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList>, table: Res<ParticleTable>) {
     let p = *params;
     let t = &*table;
     let snapshot = &*pairs;
@@ -414,19 +325,14 @@ pub fn symmetrize_pair_forces(
                 let i = blk.first + k;
                 for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
-                    if t.scale_level[i] == t.scale_level[j]
-                        && t.split_weight[i] == t.split_weight[j]
-                    {
+                    if t.scale_level[i] == t.scale_level[j] && t.split_weight[i] == t.split_weight[j] {
                         continue;
                     }
                     let mass_ratio = (p.spacing(t.level[j]) / p.spacing(t.level[i])).powi(2);
                     let jb = &snapshot.blocks[j / BLOCK];
                     let jk = j % BLOCK;
                     let (a, b) = (jb.offsets[jk] as usize, jb.offsets[jk + 1] as usize);
-                    let g_ji = jb.j[a..b]
-                        .iter()
-                        .position(|&x| x as usize == i)
-                        .map_or(DVec2::ZERO, |q| jb.g[a + q]);
+                    let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| jb.g[a + q]);
                     g[e] = 0.5 * (blk.g[e] - g_ji * mass_ratio);
                 }
             }
@@ -439,47 +345,36 @@ pub fn symmetrize_pair_forces(
 }
 
 /// Pressure gradient of every fluid particle with the multi-resolution pair terms.
-pub fn pressure_gradient_mr(
-    params: Res<MpsParams>,
-    pairs: Res<PairList>,
-    mut table: ResMut<ParticleTable>,
-) {
+pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut table: ResMut<ParticleTable>) {
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
     let (p, role) = (&t.p, &t.role);
-    t.grad_p
-        .par_chunks_mut(BLOCK)
-        .zip(pairs.blocks.par_iter())
-        .for_each(|(out, blk)| {
-            for (k, grad) in out.iter_mut().enumerate() {
-                let i = blk.first + k;
-                *grad = DVec2::ZERO;
-                if role[i] != Role::Fluid {
-                    continue;
-                }
-                let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
-                let (js, gs) = (&blk.j[a..b], &blk.g[a..b]);
-                let pressured = || {
-                    js.iter()
-                        .zip(gs)
-                        .filter(|(j, _)| !role[**j as usize].is_ghost())
-                };
-                let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
-                let mut sum = DVec2::ZERO;
-                for (j, g) in pressured() {
-                    sum += *g * (p[*j as usize] - offset);
-                }
-                if !blk.h.is_empty() {
-                    for (j, h) in js.iter().zip(&blk.h[a..b]) {
-                        if !role[*j as usize].is_ghost() {
-                            sum += *h;
-                        }
+    t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
+        for (k, grad) in out.iter_mut().enumerate() {
+            let i = blk.first + k;
+            *grad = DVec2::ZERO;
+            if role[i] != Role::Fluid {
+                continue;
+            }
+            let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
+            let (js, gs) = (&blk.j[a..b], &blk.g[a..b]);
+            let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
+            let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
+            let mut sum = DVec2::ZERO;
+            for (j, g) in pressured() {
+                sum += *g * (p[*j as usize] - offset);
+            }
+            if !blk.h.is_empty() {
+                for (j, h) in js.iter().zip(&blk.h[a..b]) {
+                    if !role[*j as usize].is_ghost() {
+                        sum += *h;
                     }
                 }
-                *grad = sum * scale;
             }
-        });
+            *grad = sum * scale;
+        }
+    });
 }
 
 #[cfg(test)]
@@ -516,13 +411,7 @@ mod tests {
     /// Slots of fluid particles with `y` in [0.2, 0.4] (away from the bottom and the surface)
     /// and `|x - 0.48| < band`.
     fn band(t: &ParticleTable, band: f64) -> Vec<usize> {
-        (0..t.len())
-            .filter(|&i| {
-                t.role[i] == Role::Fluid
-                    && (0.2..=0.4).contains(&t.pos[i].y)
-                    && (t.pos[i].x - 0.48).abs() < band
-            })
-            .collect()
+        (0..t.len()).filter(|&i| t.role[i] == Role::Fluid && (0.2..=0.4).contains(&t.pos[i].y) && (t.pos[i].x - 0.48).abs() < band).collect()
     }
 
     #[test]
@@ -546,16 +435,8 @@ mod tests {
                     standard += pair_term(centre, 1, xj, 1, s, 2.0 * s, DVec2::ZERO).w;
                 }
             }
-            assert!(
-                (standard / n0 - 1.0).abs() < 1e-12,
-                "alpha {alpha}: scenario 1 gives {}",
-                standard / n0
-            );
-            assert!(
-                (split / n0 - 1.0).abs() < 1e-12,
-                "alpha {alpha}: split route gives {}",
-                split / n0
-            );
+            assert!((standard / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: scenario 1 gives {}", standard / n0);
+            assert!((split / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: split route gives {}", split / n0);
         }
     }
 
@@ -576,22 +457,11 @@ mod tests {
             let (mut fine, mut coarse) = (0.0f64, 0.0f64);
             for &i in &slots {
                 let e = (t.n[i] / n0 - 1.0).abs();
-                if t.level[i] == 0 {
-                    fine = fine.max(e)
-                } else {
-                    coarse = coarse.max(e)
-                }
+                if t.level[i] == 0 { fine = fine.max(e) } else { coarse = coarse.max(e) }
             }
-            println!(
-                "alpha {alpha}: interface max |n/n0 - 1|: fine {fine:.1e}, coarse {coarse:.1e}"
-            );
-            assert!(
-                slots.iter().any(|&i| t.level[i] == 1) && slots.iter().any(|&i| t.level[i] == 0)
-            );
-            assert!(
-                fine < 1e-12 && coarse < 1e-12,
-                "alpha {alpha}: fine {fine}, coarse {coarse}"
-            );
+            println!("alpha {alpha}: interface max |n/n0 - 1|: fine {fine:.1e}, coarse {coarse:.1e}");
+            assert!(slots.iter().any(|&i| t.level[i] == 1) && slots.iter().any(|&i| t.level[i] == 0));
+            assert!(fine < 1e-12 && coarse < 1e-12, "alpha {alpha}: fine {fine}, coarse {coarse}");
         }
     }
 
@@ -632,14 +502,9 @@ mod tests {
                     coarse = coarse.max(e);
                 }
             }
-            println!(
-                "alpha {alpha}: linear-pressure gradient error: fine {fine:.3}, coarse {coarse:.3}, far from the interface {far:.1e}"
-            );
+            println!("alpha {alpha}: linear-pressure gradient error: fine {fine:.3}, coarse {coarse:.3}, far from the interface {far:.1e}");
             assert!(far < 1e-9, "alpha {alpha}: far {far}");
-            assert!(
-                fine < fine_bound && coarse < coarse_bound,
-                "alpha {alpha}: fine {fine}, coarse {coarse}"
-            );
+            assert!(fine < fine_bound && coarse < coarse_bound, "alpha {alpha}: fine {fine}, coarse {coarse}");
         }
     }
 }

@@ -17,38 +17,24 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 /// Computes the pressure gradient of every fluid particle.
-pub fn pressure_gradient_eq4(
-    params: Res<MpsParams>,
-    pairs: Res<PairList>,
-    mut table: ResMut<ParticleTable>,
-) {
+pub fn pressure_gradient_eq4(params: Res<MpsParams>, pairs: Res<PairList>, mut table: ResMut<ParticleTable>) {
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
     let (pos, p, role) = (&t.pos, &t.p, &t.role);
-    t.grad_p
-        .par_chunks_mut(BLOCK)
-        .zip(pairs.blocks.par_iter())
-        .for_each(|(out, blk)| {
-            for (k, g) in out.iter_mut().enumerate() {
-                let i = blk.first + k;
-                if role[i] != Role::Fluid {
-                    *g = DVec2::ZERO;
-                    continue;
-                }
-                let (js, ws) = blk.of(k);
-                let pressured = || {
-                    js.iter()
-                        .zip(ws)
-                        .filter(|(j, _)| !role[**j as usize].is_ghost())
-                };
-                // `gradient_sum` takes `phi_j - offset`.
-                let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
-                let xi = pos[i];
-                *g = gradient_sum(
-                    offset,
-                    pressured().map(|(j, w)| (pos[*j as usize] - xi, p[*j as usize], *w)),
-                ) * scale;
+    t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
+        for (k, g) in out.iter_mut().enumerate() {
+            let i = blk.first + k;
+            if role[i] != Role::Fluid {
+                *g = DVec2::ZERO;
+                continue;
             }
-        });
+            let (js, ws) = blk.of(k);
+            let pressured = || js.iter().zip(ws).filter(|(j, _)| !role[**j as usize].is_ghost());
+            // `gradient_sum` takes `phi_j - offset`.
+            let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
+            let xi = pos[i];
+            *g = gradient_sum(offset, pressured().map(|(j, w)| (pos[*j as usize] - xi, p[*j as usize], *w))) * scale;
+        }
+    });
 }

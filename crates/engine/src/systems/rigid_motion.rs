@@ -31,11 +31,7 @@ impl LandslideMotion {
     fn free_drop(&self, t: f64) -> f64 {
         let ta = self.accel_time_s;
         let phase = |t: f64| self.c1_m_s / self.c2_per_s * (self.c2_per_s * t).cosh().ln();
-        if t <= ta {
-            phase(t.max(0.0))
-        } else {
-            phase(ta) + self.terminal_m_s * (t - ta)
-        }
+        if t <= ta { phase(t.max(0.0)) } else { phase(ta) + self.terminal_m_s * (t - ta) }
     }
 }
 
@@ -48,11 +44,7 @@ impl Kinematics for LandslideMotion {
         if self.free_drop(t) >= self.stop_drop_m {
             return DVec2::ZERO;
         }
-        let v = if t <= self.accel_time_s {
-            self.c1_m_s * (self.c2_per_s * t.max(0.0)).tanh()
-        } else {
-            self.terminal_m_s
-        };
+        let v = if t <= self.accel_time_s { self.c1_m_s * (self.c2_per_s * t.max(0.0)).tanh() } else { self.terminal_m_s };
         self.unit_drop() * v
     }
 }
@@ -102,17 +94,9 @@ pub struct RigidBodies {
 
 /// Moves every body particle to its place at the end of the step (`t + dt`; the clock
 /// advances after this stage) with the body's velocity there.
-pub fn prescribed_motion(
-    clock: Res<SimClock>,
-    bodies: Res<RigidBodies>,
-    mut particles: Query<(&BodyMember, &mut Position, &mut Velocity)>,
-) {
+pub fn prescribed_motion(clock: Res<SimClock>, bodies: Res<RigidBodies>, mut particles: Query<(&BodyMember, &mut Position, &mut Velocity)>) {
     let t = clock.time + clock.dt;
-    let now: Vec<(DVec2, DVec2)> = bodies
-        .bodies
-        .iter()
-        .map(|(_, m)| (m.kinematics().displacement(t), m.kinematics().velocity(t)))
-        .collect();
+    let now: Vec<(DVec2, DVec2)> = bodies.bodies.iter().map(|(_, m)| (m.kinematics().displacement(t), m.kinematics().velocity(t))).collect();
     for (member, mut x, mut u) in particles.iter_mut() {
         let (d, v) = now[member.body as usize];
         x.0 = member.rest + d;
