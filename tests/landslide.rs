@@ -3,11 +3,12 @@
 //! instead of 18 as the yardstick of how far a profile moves for purely numerical reasons.
 //!
 //! Bounds, from the full 2.5 s run of `cargo xtask landslide` (docs/validation/landslide.md):
-//! there the RMS and the largest difference between the SR and MR profiles are at most 1.4
-//! times those between the two SR runs at every profile time (0.5 to 2.5 s). The test asks for
-//! at most 2 times at 0.5 and 1.0 s. The strike on the slope (paper: about 0.6 s) came at
-//! 0.58 s (SR) and 0.54 s (MR) in the full run, and 0.51-0.65 s over the variants; the test
-//! asks for 0.45-0.75 s in both.
+//! there the RMS and the largest difference between the SR and MR profiles are 0.98 and 1.04
+//! times those between the two SR runs at 0.5 s, 1.24 and 1.27 times at 1.0 s (and up to 1.9
+//! times at 1.5 s, where the MR wave reaching the left wall is weaker). The test asks for at
+//! most 2 times at 0.5 and 1.0 s. The strike on the slope (paper: about 0.6 s) came at 0.58 s
+//! (SR) and 0.65 s (MR) in the full run, and 0.51-0.62 s over the SR variants; the test asks
+//! for 0.45-0.75 s in both.
 
 mod common;
 

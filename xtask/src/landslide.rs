@@ -1,5 +1,6 @@
 //! `cargo xtask landslide`: the submarine landslide in single and multi-resolution (paper
-//! sec. 4.2, Fig. 13), the multi-resolution one also with the blended split, and two
+//! sec. 4.2, Fig. 13), the multi-resolution one also with the paper's instant split switch
+//! (`coarse_split: WithFinerNeighbours`), and two
 //! single-resolution runs that differ only in a numerical
 //! parameter (Courant number 0.4 instead of 0.5, sound speed 20 instead of 18 m/s) to show how
 //! far the profile moves for reasons that have nothing to do with resolution. Prints the
@@ -20,13 +21,13 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let sr = Scene::load(&root.join("scenes/landslide.ron")).map_err(|e| e.to_string())?;
     let mr = Scene::load(&root.join("scenes/landslide_mr.ron")).map_err(|e| e.to_string())?;
-    let mut blended = mr.clone();
-    blended.numerics.coarse_split = CoarseSplit::Blended;
+    let mut switch = mr.clone();
+    switch.numerics.coarse_split = CoarseSplit::WithFinerNeighbours;
     let mut cr = sr.clone();
     cr.numerics.courant = 0.4;
     let mut c20 = sr.clone();
     c20.numerics.sound_speed_m_s = 20.0;
-    let runs: Vec<(&str, Scene)> = vec![("SR", sr.clone()), ("MR", mr), ("MR, blended", blended), ("SR, Cr 0.4", cr), ("SR, c 20 m/s", c20)];
+    let runs: Vec<(&str, Scene)> = vec![("SR", sr.clone()), ("MR", mr), ("MR, paper switch", switch), ("SR, Cr 0.4", cr), ("SR, c 20 m/s", c20)];
     let mut results: Vec<(&str, LandslideRun)> = Vec::new();
     println!("{:>14} {:>10} {:>7} {:>9} {:>11} {:>22}", "run", "particles", "steps", "wall [s]", "strike [s]", "left-wall peak [s, m]");
     for (name, scene) in runs {

@@ -11,9 +11,13 @@
 //! - `landslide`: the submarine landslide, single against multi-resolution, with two
 //!   single-resolution runs as the yardstick of numerical noise; profile differences and event
 //!   times (docs/validation/landslide.md).
+//! - `extended-tank`: the landslide tank lengthened on the left by 2 to 10 times, SR against MR
+//!   wall time for 1 s simulated; CSV and bar chart in docs/validation/.
 
 mod bench;
+mod chart;
 mod choices;
+mod extended_tank;
 mod landslide;
 mod validate;
 
@@ -33,7 +37,8 @@ fn main() -> ExitCode {
         Some("validate") => validate::run(&args[1..]),
         Some("choices") => choices::run(&args[1..]),
         Some("landslide") => landslide::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide>".to_string()),
+        Some("extended-tank") => extended_tank::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank>".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -187,6 +187,47 @@ impl CellGrid {
         }
     }
 
+    /// Squared distance from `x` to the nearest slot of `level` (current positions `pos`)
+    /// among the cells within `reach` cells of `binned`, `x`'s binned position: the same
+    /// answer as scanning them all, found faster by taking the rows nearest first and leaving
+    /// out rows that cannot hold anything nearer than the best so far (every slot is within
+    /// `slack` of where it was binned). Stops as soon as the best is under `enough2`.
+    /// Infinity if there is none.
+    #[allow(clippy::too_many_arguments, reason = "one call site, each argument a distinct quantity")]
+    pub fn nearest_on_level(&self, level: usize, pos: &[DVec2], x: DVec2, binned: DVec2, reach: u32, slack: f64, enough2: f64) -> f64 {
+        let g = &self.levels[level];
+        let (cx, cy) = g.coords(binned);
+        let x0 = cx.saturating_sub(reach);
+        let x1 = (cx + reach).min(g.nx - 1);
+        let mut best = f64::INFINITY;
+        for k in 0..=2 * reach {
+            // 0, -1, +1, -2, +2, ...
+            let dy = if k % 2 == 1 { -(k.div_ceil(2) as i64) } else { (k / 2) as i64 };
+            let y = cy as i64 + dy;
+            if y < 0 || y >= g.ny as i64 || dy.unsigned_abs() > reach as u64 {
+                continue;
+            }
+            let gap = (dy.unsigned_abs() as f64 - 1.0).max(0.0) * g.cell - slack;
+            if gap > 0.0 && gap * gap >= best {
+                // Rows come in order of |dy|: the rest are farther still.
+                if k % 2 == 0 {
+                    break;
+                }
+                continue;
+            }
+            let row = g.first + y as u32 * g.nx;
+            let start = self.cell_start[(row + x0) as usize] as usize;
+            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
+            for p in &pos[start..end] {
+                best = best.min((*p - x).length_squared());
+            }
+            if best < enough2 {
+                break;
+            }
+        }
+        best
+    }
+
     /// Calls `f(slot, distance)` for every slot of any level whose current position is within
     /// `radius` of `point`, given the table binned on this grid; `radius` must not exceed the
     /// finest level's `REACH * cell` less the skin (the finest kernel radius is always fine).

@@ -264,10 +264,8 @@ pub fn number_density_mr(
                 let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
                 let reach_r = split_r + blend;
                 let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
-                let mut nearest2 = f64::INFINITY;
-                grid.for_each_on_level_near(lj, bi, cells, |j| {
-                    nearest2 = nearest2.min((pos[j] - xi).length_squared());
-                });
+                // Nearer than split_r is fully split whatever the exact distance.
+                let nearest2 = grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r);
                 if nearest2 < reach_r * reach_r {
                     lf = lj;
                     // Smoothstep from 1 at the split radius to 0 one spacing beyond it.

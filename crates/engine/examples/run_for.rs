@@ -1,0 +1,24 @@
+//! Runs a scene for a number of steps and prints the per-stage seconds (a profiling aid):
+//! `run_for SCENE STEPS [THREADS]`.
+use mrmps_engine::{Simulation, scene::Scene};
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let steps: u64 = args[2].parse().unwrap();
+    let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());
+    let mut sim = Simulation::new(&scene, threads).unwrap();
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        sim.step().unwrap_or_else(|b| panic!("{b}"));
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "{}: {} particles, {steps} steps in {wall:.2} s: {:.2e} particle-steps/s",
+        scene.name,
+        sim.counts().total(),
+        sim.counts().total() as f64 * steps as f64 / wall
+    );
+    for (stage, s) in sim.stage_seconds() {
+        println!("  {:>18} {s:.3}", stage.name());
+    }
+}

@@ -1,0 +1,70 @@
+//! PNG charts of the xtask reports (plotters, bitmap backend; text in the DejaVu Sans font of
+//! `assets/fonts`, registered at run time so that no system font library is needed).
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+
+/// Registers the bundled font as plotters' "sans-serif".
+fn register_font() -> Result<(), String> {
+    let bytes = std::fs::read(crate::root().join("assets/fonts/DejaVuSans.ttf")).map_err(|e| format!("font: {e}"))?;
+    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+    plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).map_err(|_| "font: not a usable TrueType font".to_string())
+}
+
+/// A grouped bar chart: one group per label, one bar per series in each group.
+pub fn grouped_bars(path: &Path, title: &str, y_label: &str, groups: &[String], series: &[(&str, Vec<f64>)]) -> Result<(), String> {
+    register_font()?;
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let top = series.iter().flat_map(|(_, v)| v.iter().copied()).fold(0.0, f64::max) * 1.15;
+    let n = groups.len();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(70)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..n as f64, 0.0..top.max(1e-9))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .light_line_style(WHITE)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(err)?;
+    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44)];
+    let width = 0.8 / series.len() as f64;
+    for (s, (name, values)) in series.iter().enumerate() {
+        let colour = colours[s % colours.len()];
+        chart
+            .draw_series(values.iter().enumerate().map(|(g, v)| {
+                let x0 = g as f64 + 0.1 + s as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width * 0.95, *v)], colour.filled())
+            }))
+            .map_err(err)?
+            .label(*name)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
+    }
+    // Group labels under the axis, one line of text per line of the label, centred.
+    for (g, label) in groups.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(g as f64 + 0.5, 0.0));
+        for (k, line) in label.lines().enumerate() {
+            let style = TextStyle::from(("sans-serif", 15).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+            root.draw(&Text::new(line.to_string(), (px, py + 8 + 20 * k as i32), style)).map_err(err)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
