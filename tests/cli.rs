@@ -96,6 +96,37 @@ fn run_writes_gauges_and_one_profile_file_per_time() {
 }
 
 #[test]
+fn a_folder_with_another_runs_outputs_is_refused_unless_forced() {
+    let dir = temp_dir("force");
+    let out = dir.to_str().unwrap();
+    let args = ["run", "scenes/still_water.ron", "--out", out, "--until", "0.002", "--threads", "1"];
+    let o = mrmps(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(dir.join("old_probe.csv"), "t_s,x\n").unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    rejected(&mrmps(&args), 2, &["holds another run's files", "--force"]);
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    let o = mrmps(&forced);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The old run's files are gone, the user's own file is kept, nothing is left half-written.
+    assert!(!dir.join("old_probe.csv").exists() && dir.join("notes.txt").exists() && dir.join("summary.json").exists());
+    let names: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.ends_with(".partial")), "{names:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_viewer_and_vtk_options_are_rejected() {
+    let dir = temp_dir("opts");
+    let out = dir.to_str().unwrap();
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out, "--rerun", "open"]), 2, &["--rerun"]);
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out, "--vtk", "0"]), 2, &["--vtk"]);
+    rejected(&mrmps(&["run", "scenes/still_water.ron", "--out", out, "--color-by", "mood"]), 2, &["--color-by"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn run_writes_summary_and_front() {
     let dir = temp_dir("run");
     let o = mrmps(&["run", "scenes/dam_break.ron", "--out", dir.to_str().unwrap(), "--until", "0.002", "--threads", "2"]);

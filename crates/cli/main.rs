@@ -6,6 +6,8 @@
 mod json;
 mod progress;
 mod run;
+mod viewer;
+mod vtk;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -38,6 +40,23 @@ enum Command {
         /// Threads of the pair loops (default: all cores).
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
+        /// Log to Rerun: spawn (a local viewer), connect[=URL] (a running one) or
+        /// save=FILE.rrd. Without it nothing of Rerun runs.
+        #[arg(long, value_name = "TARGET", value_parser = viewer::Target::parse)]
+        rerun: Option<viewer::Target>,
+        /// Steps between two Rerun frames (default: the scene's output.rerun_every_steps, 50).
+        #[arg(long, value_name = "K")]
+        rerun_every: Option<u64>,
+        /// Field the fluid particles are coloured by in Rerun.
+        #[arg(long, value_enum, default_value_t = viewer::ColorBy::Pressure)]
+        color_by: viewer::ColorBy,
+        /// Write ParaView frames (DIR/vtk/*.vtp and DIR/particles.pvd) every EVERY steps and of
+        /// the final state.
+        #[arg(long, value_name = "EVERY")]
+        vtk: Option<u64>,
+        /// Replace another run's outputs in the output folder.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -79,7 +98,9 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Check { scene } => run::check(&scene),
-        Command::Run { scene, out, until, threads } => run::run(&scene, &out, until, threads),
+        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force } => {
+            run::run(&scene, &out, &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force })
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,12 +1,13 @@
 //! `mrmps check` and `mrmps run`.
 
-use crate::Failure;
 use crate::json::{self, Value};
 use crate::progress::Progress;
+use crate::{Failure, viewer, vtk};
 use mrmps_engine::Simulation;
 use mrmps_engine::build::{self, RoleCounts};
 use mrmps_engine::params::MpsParams;
 use mrmps_engine::scene::{Probe, Scene};
+use mrmps_engine::sim::ParticleRow;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -49,10 +50,40 @@ pub fn check(path: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Creates the output folder and checks that a file can be written in it.
-fn prepare_out(out: &Path) -> Result<(), Failure> {
+/// Files and folders of a run in its output folder: `summary.json`, `final_particles.csv`,
+/// `particles.pvd`, `vtk/`, and every `.csv` and `.partial` file.
+fn is_run_output(name: &str) -> bool {
+    matches!(name, "summary.json" | "final_particles.csv" | "particles.pvd" | "vtk") || name.ends_with(".csv") || name.ends_with(".partial")
+}
+
+/// Creates the output folder and checks that a file can be written in it. A folder that holds
+/// another run's outputs is refused unless `force`, which removes them first, so that two runs'
+/// files never mix.
+fn prepare_out(out: &Path, force: bool) -> Result<(), Failure> {
     let fail = |e: std::io::Error| Failure::input(format!("cannot write to output folder {}: {e}", out.display()));
     fs::create_dir_all(out).map_err(fail)?;
+    let mut old: Vec<PathBuf> = fs::read_dir(out)
+        .map_err(fail)?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_str().is_some_and(is_run_output))
+        .map(|e| e.path())
+        .collect();
+    old.sort();
+    if !old.is_empty() {
+        if !force {
+            let names: Vec<String> = old.iter().take(3).filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
+            return Err(Failure::input(format!(
+                "output folder {} holds another run's files ({}{}); choose another folder or pass --force to replace them",
+                out.display(),
+                names.join(", "),
+                if old.len() > 3 { ", ..." } else { "" }
+            )));
+        }
+        for p in &old {
+            let r = if p.is_dir() { fs::remove_dir_all(p) } else { fs::remove_file(p) };
+            r.map_err(|e| Failure::input(format!("cannot remove {}: {e}", p.display())))?;
+        }
+    }
     let probe = out.join(".mrmps-write-test");
     File::create(&probe).map_err(fail)?;
     let _ = fs::remove_file(probe);
@@ -61,10 +92,17 @@ fn prepare_out(out: &Path) -> Result<(), Failure> {
 
 /// Writes `text` to `path` through a temporary file and a rename, so that the file is either
 /// complete or absent.
-fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
+pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = partial(path);
     fs::write(&tmp, text)?;
     fs::rename(tmp, path)
+}
+
+/// The temporary name of `path` while it is being written: `path.partial`.
+fn partial(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
 }
 
 struct ProbeFiles {
@@ -83,7 +121,7 @@ impl ProbeFiles {
                 continue;
             }
             let path = out.join(format!("{}.csv", ch.probe.name()));
-            let f = File::create(&path).map_err(|e| Failure::input(format!("cannot create {}: {e}", path.display())))?;
+            let f = File::create(partial(&path)).map_err(|e| Failure::input(format!("cannot create {}: {e}", path.display())))?;
             let mut w = BufWriter::new(f);
             writeln!(w, "{}", ch.header()).map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
             files.push(Some((path, w)));
@@ -92,10 +130,22 @@ impl ProbeFiles {
         Ok(Self { out: out.to_path_buf(), files, names })
     }
 
-    /// Appends the samples and the profiles taken since the last call.
-    fn write(&mut self, sim: &mut Simulation) -> Result<(), Failure> {
+    /// Flushes every series and gives it its final name.
+    fn close(self) -> Result<(), Failure> {
+        for (path, mut w) in self.files.into_iter().flatten() {
+            w.flush().map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+            drop(w);
+            fs::rename(partial(&path), &path).map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+        }
+        Ok(())
+    }
+
+    /// Appends the samples and the profiles taken since the last call (the samples are also
+    /// returned, for the viewer).
+    fn write(&mut self, sim: &mut Simulation) -> Result<Vec<(usize, f64, f64)>, Failure> {
         let mut touched = vec![false; self.files.len()];
-        for (k, t, v) in sim.drain_probe_samples() {
+        let samples = sim.drain_probe_samples();
+        for &(k, t, v) in &samples {
             if let Some((path, w)) = &mut self.files[k] {
                 writeln!(w, "{t},{v}").map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
                 touched[k] = true;
@@ -116,25 +166,76 @@ impl ProbeFiles {
             }
             write_atomic(&path, &text).map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
         }
-        Ok(())
+        Ok(samples)
     }
 }
 
-/// `mrmps run SCENE --out DIR [--until S] [--threads N]`.
-pub fn run(path: &Path, out: &Path, until: Option<f64>, threads: Option<usize>) -> Result<(), Failure> {
+/// What `mrmps run` is asked for besides the scene and the folder.
+pub struct RunOptions {
+    /// Simulated end time, s (default: the scene's).
+    pub until: Option<f64>,
+    /// Threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Rerun logging, if any.
+    pub rerun: Option<viewer::Target>,
+    /// Steps between Rerun frames (default: the scene's `output.rerun_every_steps`).
+    pub rerun_every: Option<u64>,
+    /// Field the particles are coloured by in Rerun.
+    pub color_by: viewer::ColorBy,
+    /// Steps between VTK frames, if any.
+    pub vtk_every: Option<u64>,
+    /// Replace another run's outputs in the folder.
+    pub force: bool,
+}
+
+/// `mrmps run SCENE --out DIR [options]`.
+pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let scene = load(path)?;
-    let until = until.unwrap_or(scene.end_time_s);
+    let until = opt.until.unwrap_or(scene.end_time_s);
     if !(until.is_finite() && until > 0.0) {
         return Err(Failure::input(format!("--until must be a time > 0 s (got {until})")));
     }
-    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = opt.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if threads == 0 {
         return Err(Failure::input("--threads must be at least 1"));
     }
-    prepare_out(out)?;
+    if opt.rerun_every == Some(0) || opt.vtk_every == Some(0) {
+        return Err(Failure::input("--rerun-every and --vtk take a number of steps >= 1"));
+    }
+    prepare_out(out, opt.force)?;
     let mut sim = Simulation::new(&scene, threads).map_err(Failure::run)?;
+    // A saved recording is written under a temporary name and renamed when complete.
+    let rrd = match &opt.rerun {
+        Some(viewer::Target::Save(p)) => Some(p.clone()),
+        _ => None,
+    };
+    let target = match &opt.rerun {
+        Some(viewer::Target::Save(p)) => Some(viewer::Target::Save(partial(p))),
+        other => other.clone(),
+    };
+    let view = match &target {
+        Some(t) => {
+            Some(viewer::Viewer::open(t, &scene, opt.rerun_every.unwrap_or(scene.output.rerun_every_steps), opt.color_by).map_err(Failure::input)?)
+        }
+        None => None,
+    };
+    let mut vtk = match opt.vtk_every {
+        Some(_) => Some(vtk::VtkWriter::create(out).map_err(|e| Failure::input(format!("cannot write {}: {e}", out.join("vtk").display())))?),
+        None => None,
+    };
+    let n0 = sim.params().n0;
+    let vtk_fail = |e: std::io::Error| Failure::run(format!("cannot write VTK output in {}: {e}", out.display()));
+    let rr_fail = |e: String| Failure::run(e);
     let mut probes = ProbeFiles::create(out, &sim)?;
-    probes.write(&mut sim)?;
+    let first = probes.write(&mut sim)?;
+    if let Some(v) = &view {
+        v.probes(&sim, &first).map_err(rr_fail)?;
+        v.frame(&mut sim).map_err(rr_fail)?;
+    }
+    if let Some(w) = &mut vtk {
+        let rows = sim.particle_rows();
+        w.frame(0, 0.0, &rows, n0).map_err(vtk_fail)?;
+    }
     let particles = sim.counts().total();
     let mut progress = Progress::new(particles, until);
     let start = Instant::now();
@@ -145,12 +246,43 @@ pub fn run(path: &Path, out: &Path, until: Option<f64>, threads: Option<usize>) 
             stopped = Some(b.to_string());
             break;
         }
-        probes.write(&mut sim)?;
+        let samples = probes.write(&mut sim)?;
+        if let Some(v) = &view {
+            v.probes(&sim, &samples).map_err(rr_fail)?;
+            if v.due(sim.steps()) {
+                v.frame(&mut sim).map_err(rr_fail)?;
+            }
+        }
+        if let (Some(w), Some(every)) = (&mut vtk, opt.vtk_every)
+            && sim.steps().is_multiple_of(every)
+        {
+            let rows = sim.particle_rows();
+            w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+        }
         progress.update(sim.time(), sim.steps());
     }
     let wall = start.elapsed().as_secs_f64();
     progress.finish();
-    probes.write(&mut sim)?;
+    let samples = probes.write(&mut sim)?;
+    probes.close()?;
+    // The final state (the last good one after a stop: the step that failed is not written
+    // back further than it got).
+    let rows = sim.particle_rows();
+    write_atomic(&out.join("final_particles.csv"), &particles_csv(&rows, n0))
+        .map_err(|e| Failure::run(format!("cannot write final_particles.csv: {e}")))?;
+    if let Some(w) = &mut vtk {
+        w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+    }
+    if let Some(v) = view {
+        v.probes(&sim, &samples).map_err(rr_fail)?;
+        if !v.due(sim.steps()) {
+            v.frame(&mut sim).map_err(rr_fail)?;
+        }
+        v.finish().map_err(rr_fail)?;
+        if let Some(p) = &rrd {
+            fs::rename(partial(p), p).map_err(|e| Failure::run(format!("cannot write {}: {e}", p.display())))?;
+        }
+    }
     let rate = particles as f64 * sim.steps() as f64 / wall.max(1e-9);
     let summary = summary_json(&scene, &sim, wall, rate, stopped.as_deref());
     write_atomic(&out.join("summary.json"), &json::to_string(&summary))
@@ -171,6 +303,29 @@ pub fn run(path: &Path, out: &Path, until: Option<f64>, threads: Option<usize>) 
         out.display()
     );
     Ok(())
+}
+
+/// The particles as CSV: `x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role`, in the
+/// world's order.
+fn particles_csv(rows: &[ParticleRow], n0: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{}",
+            r.position.x,
+            r.position.y,
+            r.velocity.x,
+            r.velocity.y,
+            r.pressure,
+            r.number_density / n0,
+            u8::from(r.free_surface),
+            r.level,
+            r.role.name()
+        );
+    }
+    s
 }
 
 fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, stopped: Option<&str>) -> Value {

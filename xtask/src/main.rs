@@ -13,12 +13,14 @@
 //!   times (docs/validation/landslide.md).
 //! - `extended-tank`: the landslide tank lengthened on the left by 2 to 10 times, SR against MR
 //!   wall time for 1 s simulated; CSV and bar chart in docs/validation/.
+//! - `rerun-overhead [--until S]`: the paper dam break with and without Rerun logging.
 
 mod bench;
 mod chart;
 mod choices;
 mod extended_tank;
 mod landslide;
+mod overhead;
 mod validate;
 
 use std::path::PathBuf;
@@ -38,7 +40,9 @@ fn main() -> ExitCode {
         Some("choices") => choices::run(&args[1..]),
         Some("landslide") => landslide::run(&args[1..]),
         Some("extended-tank") => extended_tank::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank>".to_string()),
+        Some("rerun-overhead") => overhead::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank | rerun-overhead>"
+            .to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

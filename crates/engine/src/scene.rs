@@ -289,15 +289,22 @@ pub struct Output {
     /// Probe sampling interval in simulated time, s (default 0.005).
     #[serde(default = "default_every")]
     pub every_s: f64,
+    /// Steps between two frames logged to a Rerun viewer (`mrmps run --rerun`; default 50).
+    #[serde(default = "default_rerun_every")]
+    pub rerun_every_steps: u64,
 }
 
 fn default_every() -> f64 {
     0.005
 }
 
+fn default_rerun_every() -> u64 {
+    50
+}
+
 impl Default for Output {
     fn default() -> Self {
-        Self { every_s: default_every() }
+        Self { every_s: default_every(), rerun_every_steps: default_rerun_every() }
     }
 }
 
@@ -489,6 +496,9 @@ impl Scene {
         }
         finite_pos("end_time_s", self.end_time_s)?;
         finite_pos("output.every_s", self.output.every_s)?;
+        if self.output.rerun_every_steps == 0 {
+            return Err(SceneError::field("output.rerun_every_steps", "must be at least 1"));
+        }
 
         let l0 = n.spacing_m;
         let t = &self.tank;

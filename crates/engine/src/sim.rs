@@ -14,6 +14,25 @@ use crate::systems::viscosity::ViscousScratch;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
 
+/// One particle's state as the components hold it between steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleRow {
+    /// Position, m.
+    pub position: glam::DVec2,
+    /// Velocity, m/s.
+    pub velocity: glam::DVec2,
+    /// Pressure, Pa.
+    pub pressure: f64,
+    /// Number density of the last step.
+    pub number_density: f64,
+    /// Free-surface flag of the last step.
+    pub free_surface: bool,
+    /// Resolution level.
+    pub level: u8,
+    /// Role.
+    pub role: crate::components::Role,
+}
+
 /// A profile taken: `(probe index, requested time s, (x_m, eta_m) points)`.
 pub type ProfileSample = (usize, f64, Vec<(f64, f64)>);
 
@@ -144,6 +163,23 @@ impl Simulation {
     /// The probes and their CSV headers.
     pub fn probes(&self) -> &Probes {
         self.world.resource::<Probes>()
+    }
+
+    /// Every particle's state, in the world's (fixed) iteration order.
+    pub fn particle_rows(&mut self) -> Vec<ParticleRow> {
+        use crate::components::{FreeSurface, Level, NumberDensity, Position, Pressure, Role, Velocity};
+        let mut q = self.world.query::<(&Position, &Velocity, &Pressure, &NumberDensity, &FreeSurface, &Level, &Role)>();
+        q.iter(&self.world)
+            .map(|(x, u, p, n, fs, l, r)| ParticleRow {
+                position: x.0,
+                velocity: u.0,
+                pressure: p.0,
+                number_density: n.0,
+                free_surface: fs.0,
+                level: l.0,
+                role: *r,
+            })
+            .collect()
     }
 
     /// The world, to read particles and resources.
