@@ -117,6 +117,36 @@ fn a_folder_with_another_runs_outputs_is_refused_unless_forced() {
 }
 
 #[test]
+fn resume_continues_a_run_bit_for_bit() {
+    // Issue 6: a run to 0.02 s with checkpoints, resumed to 0.04 s, ends with the same
+    // final_particles.csv (every value printed in full) as a run straight to 0.04 s.
+    let dir = temp_dir("resume");
+    let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
+    let run = |out: &Path, until: &str, extra: &[&str]| {
+        let mut args = vec!["run", "scenes/still_water.ron", "--threads", "2", "--until", until, "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = mrmps(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run(&a, "0.02", &["--checkpoint-every", "0.01"]);
+    run(&c, "0.04", &[]);
+    let ck = a.join("checkpoint.mrmps");
+    let o = mrmps(&["resume", ck.to_str().unwrap(), "--out", b.to_str().unwrap(), "--until", "0.04", "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (fb, fc) = (std::fs::read(b.join("final_particles.csv")).unwrap(), std::fs::read(c.join("final_particles.csv")).unwrap());
+    assert!(fb == fc, "resumed and straight runs differ");
+    // A file that is not a checkpoint is refused in one line.
+    std::fs::write(dir.join("bad.mrmps"), "hello").unwrap();
+    rejected(&mrmps(&["resume", dir.join("bad.mrmps").to_str().unwrap(), "--out", dir.join("d").to_str().unwrap()]), 2, &["not an mrmps checkpoint"]);
+    rejected(
+        &mrmps(&["run", "scenes/still_water.ron", "--out", dir.join("e").to_str().unwrap(), "--checkpoint-every", "0"]),
+        2,
+        &["--checkpoint-every"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn bad_viewer_and_vtk_options_are_rejected() {
     let dir = temp_dir("opts");
     let out = dir.to_str().unwrap();

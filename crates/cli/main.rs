@@ -57,6 +57,31 @@ enum Command {
         /// Replace another run's outputs in the output folder.
         #[arg(long)]
         force: bool,
+        /// Write the full state to DIR/checkpoint.mrmps every SECONDS of simulated time and at
+        /// the end (for `mrmps resume`).
+        #[arg(long, value_name = "SECONDS")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a run from a checkpoint (bit for bit the same as the uninterrupted run); the
+    /// outputs in the folder start at the checkpoint's time.
+    Resume {
+        /// Checkpoint file (DIR/checkpoint.mrmps of an earlier run).
+        checkpoint: PathBuf,
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Simulated end time, s (default: the scene's end_time_s).
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+        until: Option<f64>,
+        /// Threads of the pair loops (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Replace another run's outputs in the output folder.
+        #[arg(long)]
+        force: bool,
+        /// Simulated seconds between further checkpoints.
+        #[arg(long, value_name = "SECONDS")]
+        checkpoint_every: Option<f64>,
     },
 }
 
@@ -98,9 +123,23 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Check { scene } => run::check(&scene),
-        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force } => {
-            run::run(&scene, &out, &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force })
+        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } => {
+            run::run(&scene, &out, &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every })
         }
+        Command::Resume { checkpoint, out, until, threads, force, checkpoint_every } => run::resume(
+            &checkpoint,
+            &out,
+            &run::RunOptions {
+                until,
+                threads,
+                rerun: None,
+                rerun_every: None,
+                color_by: viewer::ColorBy::Pressure,
+                vtk_every: None,
+                force,
+                checkpoint_every,
+            },
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -51,9 +51,11 @@ pub fn check(path: &Path) -> Result<(), Failure> {
 }
 
 /// Files and folders of a run in its output folder: `summary.json`, `final_particles.csv`,
-/// `particles.pvd`, `vtk/`, and every `.csv` and `.partial` file.
+/// `particles.pvd`, `vtk/`, `checkpoint.mrmps`, and every `.csv` and `.partial` file.
 fn is_run_output(name: &str) -> bool {
-    matches!(name, "summary.json" | "final_particles.csv" | "particles.pvd" | "vtk") || name.ends_with(".csv") || name.ends_with(".partial")
+    matches!(name, "summary.json" | "final_particles.csv" | "particles.pvd" | "vtk" | "checkpoint.mrmps")
+        || name.ends_with(".csv")
+        || name.ends_with(".partial")
 }
 
 /// Creates the output folder and checks that a file can be written in it. A folder that holds
@@ -95,6 +97,13 @@ fn prepare_out(out: &Path, force: bool) -> Result<(), Failure> {
 pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
     let tmp = partial(path);
     fs::write(&tmp, text)?;
+    fs::rename(tmp, path)
+}
+
+/// [`write_atomic`] for bytes.
+fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = partial(path);
+    fs::write(&tmp, bytes)?;
     fs::rename(tmp, path)
 }
 
@@ -186,13 +195,35 @@ pub struct RunOptions {
     pub vtk_every: Option<u64>,
     /// Replace another run's outputs in the folder.
     pub force: bool,
+    /// Simulated seconds between checkpoints (`DIR/checkpoint.mrmps`), if any.
+    pub checkpoint_every: Option<f64>,
 }
 
 /// `mrmps run SCENE --out DIR [options]`.
 pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let scene = load(path)?;
-    let until = opt.until.unwrap_or(scene.end_time_s);
-    if !(until.is_finite() && until > 0.0) {
+    let text = fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read scene file: {e}", path.display())))?;
+    let threads = check_options(opt)?;
+    prepare_out(out, opt.force)?;
+    let sim = Simulation::new(&scene, threads).map_err(Failure::run)?;
+    drive(&scene, &text, sim, out, opt)
+}
+
+/// `mrmps resume CHECKPOINT --out DIR [options]`: continues the run the checkpoint was taken
+/// from, bit for bit; the outputs in DIR start at the checkpoint's time.
+pub fn resume(checkpoint: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+    let threads = check_options(opt)?;
+    let bytes = fs::read(checkpoint).map_err(|e| Failure::input(format!("{}: cannot read checkpoint: {e}", checkpoint.display())))?;
+    let (scene, text, sim) = Simulation::resume(&bytes, threads).map_err(|e| Failure::input(format!("{}: {e}", checkpoint.display())))?;
+    prepare_out(out, opt.force)?;
+    drive(&scene, &text, sim, out, opt)
+}
+
+/// Checks the options; returns the thread count.
+fn check_options(opt: &RunOptions) -> Result<usize, Failure> {
+    if let Some(until) = opt.until
+        && !(until.is_finite() && until > 0.0)
+    {
         return Err(Failure::input(format!("--until must be a time > 0 s (got {until})")));
     }
     let threads = opt.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -202,8 +233,20 @@ pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     if opt.rerun_every == Some(0) || opt.vtk_every == Some(0) {
         return Err(Failure::input("--rerun-every and --vtk take a number of steps >= 1"));
     }
-    prepare_out(out, opt.force)?;
-    let mut sim = Simulation::new(&scene, threads).map_err(Failure::run)?;
+    if let Some(c) = opt.checkpoint_every
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(Failure::input(format!("--checkpoint-every must be a simulated time > 0 s (got {c})")));
+    }
+    Ok(threads)
+}
+
+/// Steps `sim` to the end time, writing every output into `out`.
+fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+    let until = opt.until.unwrap_or(scene.end_time_s);
+    let scene = scene.clone();
+    let checkpoint_path = out.join("checkpoint.mrmps");
+    let mut next_checkpoint = opt.checkpoint_every.map(|c| ((sim.time() / c).floor() + 1.0) * c);
     // A saved recording is written under a temporary name and renamed when complete.
     let rrd = match &opt.rerun {
         Some(viewer::Target::Save(p)) => Some(p.clone()),
@@ -234,8 +277,9 @@ pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     }
     if let Some(w) = &mut vtk {
         let rows = sim.particle_rows();
-        w.frame(0, 0.0, &rows, n0).map_err(vtk_fail)?;
+        w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
     }
+    let ck_fail = |e: std::io::Error| Failure::run(format!("cannot write {}: {e}", checkpoint_path.display()));
     let particles = sim.counts().total();
     let mut progress = Progress::new(particles, until);
     let start = Instant::now();
@@ -259,6 +303,12 @@ pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
             let rows = sim.particle_rows();
             w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
         }
+        if let (Some(at), Some(every)) = (next_checkpoint, opt.checkpoint_every)
+            && sim.time() >= at - 1e-12
+        {
+            write_atomic_bytes(&checkpoint_path, &sim.checkpoint(scene_text)).map_err(ck_fail)?;
+            next_checkpoint = Some(((sim.time() / every).floor() + 1.0) * every);
+        }
         progress.update(sim.time(), sim.steps());
     }
     let wall = start.elapsed().as_secs_f64();
@@ -272,6 +322,10 @@ pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
         .map_err(|e| Failure::run(format!("cannot write final_particles.csv: {e}")))?;
     if let Some(w) = &mut vtk {
         w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+    }
+    if opt.checkpoint_every.is_some() && stopped.is_none() {
+        // The final state, to continue the run further with a later --until.
+        write_atomic_bytes(&checkpoint_path, &sim.checkpoint(scene_text)).map_err(ck_fail)?;
     }
     if let Some(v) = view {
         v.probes(&sim, &samples).map_err(rr_fail)?;

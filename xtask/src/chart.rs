@@ -68,3 +68,110 @@ pub fn grouped_bars(path: &Path, title: &str, y_label: &str, groups: &[String], 
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// A scatter chart with one labelled marker per point: `(label, x, y)`.
+pub fn labelled_scatter(path: &Path, title: &str, x_label: &str, y_label: &str, points: &[(String, f64, f64)]) -> Result<(), String> {
+    register_font()?;
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let x_max = points.iter().map(|p| p.1).fold(0.0, f64::max) * 1.25;
+    let y_max = points.iter().map(|p| p.2).fold(0.0, f64::max) * 1.2;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max.max(1e-9), 0.0..y_max.max(1e-9))
+        .map_err(err)?;
+    chart.configure_mesh().light_line_style(WHITE).x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 16)).draw().map_err(err)?;
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+    ];
+    for (k, (label, x, y)) in points.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        chart
+            .draw_series(std::iter::once(Circle::new((*x, *y), 7, c.filled())))
+            .map_err(err)?
+            .label(label.clone())
+            .legend(move |(a, b)| Circle::new((a + 7, b), 6, c.filled()));
+        chart.draw_series(std::iter::once(Text::new(label.clone(), (*x, *y), ("sans-serif", 14).into_font()))).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Lines `(label, points)` and marker-only data sets `(label, points)` on one chart.
+pub fn lines_and_markers(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[(String, Vec<(f64, f64)>)],
+    markers: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String> {
+    register_font()?;
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let all = lines.iter().chain(markers).flat_map(|(_, v)| v.iter().copied());
+    let (x_max, y_max) = all.fold((0.0f64, 0.0f64), |m, p| (m.0.max(p.0), m.1.max(p.1)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max * 1.05, 0.0..y_max * 1.1)
+        .map_err(err)?;
+    chart.configure_mesh().light_line_style(WHITE).x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 16)).draw().map_err(err)?;
+    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189)];
+    for (k, (label, pts)) in lines.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(err)?
+            .label(label.clone())
+            .legend(move |(a, b)| PathElement::new([(a, b), (a + 18, b)], c.stroke_width(2)));
+    }
+    for (k, (label, pts)) in markers.iter().enumerate() {
+        let c = if k == 0 { BLACK } else { RGBColor(120, 120, 120) };
+        if k == 0 {
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, 5, c.filled())))
+                .map_err(err)?
+                .label(label.clone())
+                .legend(move |(a, b)| Circle::new((a + 8, b), 5, c.filled()));
+        } else {
+            chart
+                .draw_series(pts.iter().map(|p| TriangleMarker::new(*p, 6, c.filled())))
+                .map_err(err)?
+                .label(label.clone())
+                .legend(move |(a, b)| TriangleMarker::new((a + 8, b), 6, c.filled()));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -14,6 +14,8 @@
 //! - `extended-tank`: the landslide tank lengthened on the left by 2 to 10 times, SR against MR
 //!   wall time for 1 s simulated; CSV and bar chart in docs/validation/.
 //! - `rerun-overhead [--until S]`: the paper dam break with and without Rerun logging.
+//! - `report`: speed against error over a sweep of layouts (docs/report/).
+//! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
 
 mod bench;
 mod chart;
@@ -21,6 +23,8 @@ mod choices;
 mod extended_tank;
 mod landslide;
 mod overhead;
+mod report;
+mod stress;
 mod validate;
 
 use std::path::PathBuf;
@@ -41,7 +45,9 @@ fn main() -> ExitCode {
         Some("landslide") => landslide::run(&args[1..]),
         Some("extended-tank") => extended_tank::run(&args[1..]),
         Some("rerun-overhead") => overhead::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank | rerun-overhead>"
+        Some("report") => report::run(&args[1..]),
+        Some("stress") => stress::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank | rerun-overhead | report | stress>"
             .to_string()),
     };
     match result {

@@ -142,7 +142,13 @@ pub fn domain(scene: &Scene) -> Domain {
     let l0 = scene.numerics.spacing_m;
     let thick = (t.wall_layers + t.ghost_layers) as f64 * l0;
     let headroom = t.headroom_m.unwrap_or(t.height_m);
-    Domain { min: DVec2::new(-thick, -thick), max: DVec2::new(t.width_m + thick, t.height_m + headroom), slope: t.slope }
+    Domain {
+        min: DVec2::new(-thick, -thick),
+        max: DVec2::new(t.width_m + thick, t.height_m + headroom),
+        slope: t.slope,
+        inner_width: t.width_m,
+        wall_tolerance: l0,
+    }
 }
 
 /// Particle counts by role.

@@ -73,31 +73,52 @@ pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
     s
 }
 
-/// Stops the run on a non-finite value or a fluid particle outside the domain. Reports the
-/// lowest slot at fault so that the message is the same on any thread count.
-pub fn check_health(table: Res<ParticleTable>, domain: Res<Domain>, clock: Res<SimClock>, mut health: ResMut<Health>) {
+/// `n / n0` beyond which a fluid particle counts as crushed (a weakly compressible run stays
+/// within a few per cent of 1).
+pub const CRUSHED_N_RATIO: f64 = 1.5;
+
+/// Stops the run on a non-finite value, a fluid particle outside the domain or more than one
+/// spacing past a wall's inner face (through the wall), faster than the sound speed, or with
+/// `n / n0` above [`CRUSHED_N_RATIO`]. Reports the lowest slot at fault so that the message is
+/// the same on any thread count.
+pub fn check_health(table: Res<ParticleTable>, params: Res<MpsParams>, domain: Res<Domain>, clock: Res<SimClock>, mut health: ResMut<Health>) {
     if health.0.is_some() {
         return;
     }
+    let c2 = params.sound_speed * params.sound_speed;
+    let crushed = CRUSHED_N_RATIO * params.n0;
     let bad = (0..table.len()).find(|&i| {
         table.role[i] == Role::Fluid
-            && !(table.pos[i].is_finite() && table.vel[i].is_finite() && table.p[i].is_finite() && domain.contains(table.pos[i]))
+            && !(table.pos[i].is_finite()
+                && table.vel[i].is_finite()
+                && table.p[i].is_finite()
+                && domain.contains(table.pos[i])
+                && domain.through_wall(table.pos[i]).is_none()
+                && table.vel[i].length_squared() <= c2
+                && table.n[i] <= crushed)
     });
     if let Some(i) = bad {
-        let (field, what) = if !table.pos[i].is_finite() {
-            ("position", format!("is not finite ({})", table.pos[i]))
-        } else if !table.vel[i].is_finite() {
-            ("velocity", format!("is not finite ({})", table.vel[i]))
+        let (x, u) = (table.pos[i], table.vel[i]);
+        let (field, what) = if !x.is_finite() {
+            ("position", format!("is not finite ({x})"))
+        } else if !u.is_finite() {
+            ("velocity", format!("is not finite ({u})"))
         } else if !table.p[i].is_finite() {
             ("pressure", format!("is not finite ({})", table.p[i]))
-        } else {
+        } else if !domain.contains(x) {
             (
                 "position",
                 format!(
                     "({:.4}, {:.4}) m left the domain [{:.4}, {:.4}] x [{:.4}, {:.4}] m",
-                    table.pos[i].x, table.pos[i].y, domain.min.x, domain.max.x, domain.min.y, domain.max.y
+                    x.x, x.y, domain.min.x, domain.max.x, domain.min.y, domain.max.y
                 ),
             )
+        } else if let Some(wall) = domain.through_wall(x) {
+            ("position", format!("({:.4}, {:.4}) m is through the {wall} (more than one spacing past its inner face)", x.x, x.y))
+        } else if u.length_squared() > c2 {
+            ("velocity", format!("{:.3} m/s exceeds the sound speed {} m/s", u.length(), params.sound_speed))
+        } else {
+            ("number density", format!("n/n0 = {:.3} is above {CRUSHED_N_RATIO}", table.n[i] / params.n0))
         };
         health.0 = Some(Blowup { step: clock.step, time: clock.time, particle: table.entity[i].index_u32(), field, what });
     }

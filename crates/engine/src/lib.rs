@@ -16,6 +16,7 @@
 //! ```
 
 pub mod build;
+pub mod checkpoint;
 pub mod components;
 pub mod diagnostics;
 pub mod kernel;

@@ -133,11 +133,32 @@ pub struct Domain {
     pub min: DVec2,
     /// Upper-right corner, m.
     pub max: DVec2,
-    /// The tank's slope, if it has one (for the run-up probe).
+    /// The tank's slope, if it has one (for the run-up probe and the wall guard).
     pub slope: Option<crate::scene::Slope>,
+    /// Inner width of the tank, m (the inner faces are `x = 0`, `x = inner_width`, `y = 0`).
+    pub inner_width: f64,
+    /// How far past an inner face a fluid particle may be before it counts as through the wall,
+    /// m (one spacing: the first wall layer sits half a spacing out).
+    pub wall_tolerance: f64,
 }
 
 impl Domain {
+    /// The wall a fluid particle at `p` has passed through, if any.
+    pub fn through_wall(&self, p: DVec2) -> Option<&'static str> {
+        let tol = self.wall_tolerance;
+        if p.y < -tol {
+            Some("bottom")
+        } else if p.x < -tol {
+            Some("left wall")
+        } else if p.x > self.inner_width + tol {
+            Some("right wall")
+        } else if self.slope.is_some_and(|s| s.depth_below(p.x, p.y) > tol) {
+            Some("slope")
+        } else {
+            None
+        }
+    }
+
     /// Whether `p` is inside (boundary included).
     #[inline]
     pub fn contains(&self, p: DVec2) -> bool {

@@ -606,6 +606,7 @@ impl Scene {
         }
 
         self.validate_slope_and_bodies()?;
+        self.validate_time_stepping()?;
 
         let mut names: Vec<&str> = Vec::new();
         for (k, p) in self.probes.iter().enumerate() {
@@ -688,6 +689,49 @@ impl Scene {
                 }
                 _ => {}
             }
+        }
+        Ok(())
+    }
+
+    /// Stability and cost of the time stepping. `dt = Cr l0 / max(c, u_max)` follows from the
+    /// Courant number (at most 1, checked above) and the sound speed, so a large `c` only makes
+    /// the step smaller; what can break a run is a sound speed so low that the water's own
+    /// speeds approach it (weak compressibility no longer holds and the pressure waves steepen),
+    /// or one so high that the run would take forever. Limits: `c >= 2 sqrt(2 g H)` (Mach 0.5
+    /// for water falling the height `H` of the highest fluid block; the shipped scenes have 4 to
+    /// 15 times that speed) and at most 1e9 steps to `end_time_s`.
+    fn validate_time_stepping(&self) -> Result<(), SceneError> {
+        let n = &self.numerics;
+        let g = n.gravity_m_s2.0.hypot(n.gravity_m_s2.1);
+        let h = self.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        let slide = self
+            .bodies
+            .iter()
+            .map(|b| match b.motion {
+                Motion::Fixed => 0.0,
+                Motion::Landslide(m) => m.c1_m_s.max(m.terminal_m_s) * (m.direction.0.hypot(m.direction.1) / -m.direction.1),
+            })
+            .fold(0.0, f64::max);
+        let fastest = (2.0 * g * h).sqrt().max(slide);
+        if n.sound_speed_m_s < 2.0 * fastest {
+            return Err(SceneError::field(
+                "numerics.sound_speed_m_s",
+                format!(
+                    "{} m/s is too low for stability: at least 2 x {fastest:.3} m/s = {:.3} m/s (Mach 0.5 for the fastest the water or a body can move: sqrt(2 g H) with H = {h} m, or the slide's speed)",
+                    n.sound_speed_m_s,
+                    2.0 * fastest
+                ),
+            ));
+        }
+        let steps = self.end_time_s * n.sound_speed_m_s / (n.courant * n.spacing_m);
+        if steps > 1e9 {
+            return Err(SceneError::field(
+                "numerics.sound_speed_m_s",
+                format!(
+                    "with c = {} m/s, Cr = {} and l0 = {} m the run to {} s would take {steps:.2e} steps (at most 1e9)",
+                    n.sound_speed_m_s, n.courant, n.spacing_m, self.end_time_s
+                ),
+            ));
         }
         Ok(())
     }
@@ -936,6 +980,10 @@ mod tests {
             "overlaps fluid[0]",
         );
         invalid("at_m: (0.05, 0.01)", "at_m: (0.5, 0.01)", "probes[1].at_m");
+        // Too slow a sound speed for the water's own fall (2 sqrt(2 g 0.1) = 2.8 m/s), and one
+        // so fast that the run would never end.
+        invalid("sound_speed_m_s: 10.0", "sound_speed_m_s: 2.0", "too low for stability");
+        invalid("sound_speed_m_s: 10.0", "sound_speed_m_s: 1e12", "would take");
         invalid("name: \"bottom\"", "name: \"front\"", "probes[1].name");
         invalid("name: \"bottom\"", "name: \"../x\"", "probes[1].name");
     }

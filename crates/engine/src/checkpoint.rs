@@ -1,0 +1,168 @@
+//! Checkpoints: the whole state of a run in one file, from which it continues bit for bit.
+//!
+//! A step depends only on the particles' positions and velocities (in the world's iteration
+//! order, which a scene's build fixes), the clock (time, next `dt`, step count) and the probes'
+//! schedule; everything else (the cell-sorted table, the pair list, `n`, `P`) is rebuilt from
+//! them at the start of every step. A checkpoint stores those exactly (f64 bits, little endian)
+//! with the scene's text, so that it is all `mrmps resume` needs:
+//!
+//! ```text
+//! "MRMPSCK1"  u32 version (1)  u64 len + scene RON (UTF-8)
+//! f64 time  f64 dt  u64 step  f64 probes.next_due  u64 channels, u64 next_profile each
+//! u64 particles, then per particle: f64 x, y, u, v, p, n; u8 free_surface, level, role
+//! ```
+//!
+//! Pressure, `n` and the free-surface flag are stored too, so that the outputs of a resumed run
+//! at its first frame equal those of the uninterrupted one.
+
+use crate::Simulation;
+use crate::components::{FreeSurface, Level, NumberDensity, Position, Pressure, Role, Velocity};
+use crate::params::SimClock;
+use crate::probes::Probes;
+use crate::scene::Scene;
+use glam::DVec2;
+
+const MAGIC: &[u8; 8] = b"MRMPSCK1";
+const VERSION: u32 = 1;
+
+fn role_code(r: Role) -> u8 {
+    Role::ALL.iter().position(|x| *x == r).unwrap() as u8
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.at.checked_add(n).filter(|e| *e <= self.bytes.len()).ok_or("checkpoint is truncated")?;
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+}
+
+impl Simulation {
+    /// The run's state as checkpoint bytes; `scene_ron` is the scene's text (stored with it).
+    pub fn checkpoint(&mut self, scene_ron: &str) -> Vec<u8> {
+        let mut out = Vec::with_capacity(64 + scene_ron.len() + self.counts().total() * 51);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(scene_ron.len() as u64).to_le_bytes());
+        out.extend_from_slice(scene_ron.as_bytes());
+        let clock = *self.world().resource::<SimClock>();
+        for v in [clock.time, clock.dt] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&clock.step.to_le_bytes());
+        let probes = self.world().resource::<Probes>();
+        out.extend_from_slice(&probes.next_due.to_le_bytes());
+        out.extend_from_slice(&(probes.channels.len() as u64).to_le_bytes());
+        for ch in &probes.channels {
+            out.extend_from_slice(&(ch.next_profile as u64).to_le_bytes());
+        }
+        let rows = self.particle_rows();
+        out.extend_from_slice(&(rows.len() as u64).to_le_bytes());
+        for r in rows {
+            for v in [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure, r.number_density] {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+            out.extend_from_slice(&[u8::from(r.free_surface), r.level, role_code(r.role)]);
+        }
+        out
+    }
+
+    /// A simulation continued from checkpoint bytes, with its scene and the scene's text. Fails
+    /// with a one-line reason on a file that is not a checkpoint, is truncated, or does not
+    /// match its scene.
+    pub fn resume(bytes: &[u8], threads: usize) -> Result<(Scene, String, Simulation), String> {
+        let mut r = Reader { bytes, at: 0 };
+        if r.take(8).ok() != Some(MAGIC.as_slice()) {
+            return Err("not an mrmps checkpoint".into());
+        }
+        let version = r.u32()?;
+        if version != VERSION {
+            return Err(format!("checkpoint version {version}, this mrmps reads version {VERSION}"));
+        }
+        let len = r.u64()? as usize;
+        let text = std::str::from_utf8(r.take(len)?).map_err(|_| "checkpoint scene is not UTF-8")?.to_string();
+        let scene = Scene::from_ron(&text).map_err(|e| format!("checkpoint scene: {e}"))?;
+        scene.validate().map_err(|e| format!("checkpoint scene: {e}"))?;
+        let (time, dt, step) = (r.f64()?, r.f64()?, r.u64()?);
+        let next_due = r.f64()?;
+        let channels = r.u64()? as usize;
+        let mut next_profile = Vec::with_capacity(channels.min(1024));
+        for _ in 0..channels {
+            next_profile.push(r.u64()? as usize);
+        }
+        let n = r.u64()? as usize;
+        let mut sim = Simulation::new(&scene, threads)?;
+        if n != sim.counts().total() || channels != sim.probes().channels.len() {
+            return Err(format!(
+                "checkpoint holds {n} particles and {channels} probes, its scene builds {} and {}",
+                sim.counts().total(),
+                sim.probes().channels.len()
+            ));
+        }
+        let mut state = Vec::with_capacity(n);
+        for _ in 0..n {
+            let v: Vec<f64> = (0..6).map(|_| r.f64()).collect::<Result<_, _>>()?;
+            let (fs, level, role) = (r.u8()?, r.u8()?, r.u8()?);
+            state.push((v, fs != 0, level, role));
+        }
+        if r.at != bytes.len() {
+            return Err("checkpoint has trailing bytes".into());
+        }
+        let world = sim.world_mut();
+        let mut q = world.query::<(&mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface, &Level, &Role)>();
+        for ((mut x, mut u, mut p, mut nd, mut f, l, ro), (v, fs, level, role)) in q.iter_mut(world).zip(state) {
+            if l.0 != level || role_code(*ro) != role {
+                return Err("checkpoint does not match its scene (particle levels or roles differ)".into());
+            }
+            x.0 = DVec2::new(v[0], v[1]);
+            u.0 = DVec2::new(v[2], v[3]);
+            p.0 = v[4];
+            nd.0 = v[5];
+            f.0 = fs;
+        }
+        *world.resource_mut::<SimClock>() = SimClock { time, dt, step };
+        let mut probes = world.resource_mut::<Probes>();
+        probes.next_due = next_due;
+        for (ch, k) in probes.channels.iter_mut().zip(next_profile) {
+            ch.pending.clear();
+            ch.profiles.clear();
+            ch.next_profile = k;
+        }
+        Ok((scene, text, sim))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_checkpoints_are_refused_with_a_reason() {
+        assert_eq!(Simulation::resume(b"hello", 1).err().unwrap(), "not an mrmps checkpoint");
+        let mut sim = Simulation::new(&Scene::from_ron(crate::scene::tests_support::SMALL).unwrap(), 1).unwrap();
+        let bytes = sim.checkpoint(crate::scene::tests_support::SMALL);
+        assert!(Simulation::resume(&bytes[..bytes.len() - 3], 1).err().unwrap().contains("truncated"));
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(Simulation::resume(&longer, 1).err().unwrap().contains("trailing"));
+        assert!(Simulation::resume(&bytes, 1).is_ok());
+    }
+}

@@ -1,0 +1,157 @@
+//! `cargo xtask stress`: the hard cases of issue 6, one line each with its figures and whether
+//! they hold their bounds. Exits with an error if any case is out of bounds.
+//!
+//! - still water 10 s, single and multi-resolution: hydrostatic probe within 3 %, surface and
+//!   wave gauges within one spacing, no particle out (the still-water bounds of issue 2), with
+//!   the largest speed after 1 s and the fluid momentum;
+//! - the paper dam break to t = 1.5 s (the impact on the far wall, the jet, its plunge and the
+//!   sloshing back): completes with every health guard on (no non-finite value, no particle out
+//!   of the domain or through a wall, none faster than sound) and keeps its particles;
+//! - multi-resolution dam breaks to 0.4 s (past the impact): `alpha` = 3 and 4, three levels
+//!   (1, 2, 4), a coarse region up to the free surface, and a coarse region at the front that is
+//!   carried into the splash on the far wall: complete with the guards on;
+//! - the landslide to 2.5 s: completes and the slide ends at rest with its tip on the toe.
+//!
+//! A sound speed too low for stability, or a Courant number above 1, is rejected by `check`
+//! (unit tests in `scene.rs`); it is not a run.
+
+use mrmps_engine::Simulation;
+use mrmps_engine::build;
+use mrmps_engine::components::Role;
+use mrmps_engine::scene::{FluidBlock, LevelSpec, Motion, Scene};
+use mrmps_engine::validation;
+
+/// Runs `scene` to `until` with every guard on; returns (particles, steps, wall s, error, the
+/// lowest moving-body particle's height at the end).
+fn complete(scene: &Scene, until: f64) -> (usize, u64, f64, Option<String>, f64) {
+    if let Err(e) = scene.validate() {
+        return (0, 0, 0.0, Some(e.to_string()), f64::NAN);
+    }
+    let mut sim = match Simulation::new(scene, 2) {
+        Ok(s) => s,
+        Err(e) => return (0, 0, 0.0, Some(e), f64::NAN),
+    };
+    let start = std::time::Instant::now();
+    while sim.time() < until - 1e-12 {
+        if let Err(b) = sim.step() {
+            return (sim.counts().total(), sim.steps(), start.elapsed().as_secs_f64(), Some(b.to_string()), f64::NAN);
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let rows = sim.particle_rows();
+    let lowest = rows.iter().filter(|r| matches!(r.role, Role::MovingWall | Role::MovingGhost)).map(|r| r.position.y).fold(f64::INFINITY, f64::min);
+    let kept = rows.len() == sim.counts().total();
+    (sim.counts().total(), sim.steps(), wall, (!kept).then(|| "particle count changed".to_string()), lowest)
+}
+
+/// A fluid block in fine spacings: lower-left corner, upper-right corner, level.
+type Block = ((u32, u32), (u32, u32), u8);
+
+/// The dam break with `blocks` and `levels` ratios.
+fn dam_break_layout(mr: &Scene, name: &str, levels: &[u32], blocks: &[Block]) -> Scene {
+    let mut s = mr.clone();
+    let l0 = s.numerics.spacing_m;
+    s.name = name.to_string();
+    s.levels = levels.iter().map(|&r| LevelSpec { spacing_ratio: r }).collect();
+    s.fluid = blocks
+        .iter()
+        .map(|&((x0, y0), (x1, y1), level)| FluidBlock { min_m: (x0 as f64 * l0, y0 as f64 * l0), max_m: (x1 as f64 * l0, y1 as f64 * l0), level })
+        .collect();
+    s
+}
+
+pub fn run(_args: &[String]) -> Result<(), String> {
+    let root = crate::root();
+    let load = |name: &str| Scene::load(&root.join("scenes").join(name)).map_err(|e| e.to_string());
+    let mut failed = Vec::new();
+    let mut report = |case: &str, ok: bool, figures: String| {
+        println!("{} {case}: {figures}", if ok { "ok  " } else { "FAIL" });
+        if !ok {
+            failed.push(case.to_string());
+        }
+    };
+    // Still water, 10 s.
+    for name in ["still_water.ron", "still_water_mr.ron"] {
+        let mut s = load(name)?;
+        s.end_time_s = 10.0;
+        let l0 = s.numerics.spacing_m;
+        match validation::still_water(&s, 2) {
+            Ok(f) => {
+                let gauge = f.worst_gauge_m.unwrap_or(f64::NAN);
+                let ok = f.probe_error().abs() < 0.03 && f.worst_level_m < l0 && gauge < l0 && f.worst_escape_m == 0.0;
+                report(
+                    &format!("still water 10 s ({name})"),
+                    ok,
+                    format!(
+                        "probe {:+.2} % (bound 3 %), surface {:.2} l0 and gauges {:.2} l0 (bound 1), {} out, largest speed after 1 s {:.3} m/s, momentum ({:.3}, {:.3}) kg m/s per m",
+                        100.0 * f.probe_error(),
+                        f.worst_level_m / l0,
+                        gauge / l0,
+                        f.most_outside,
+                        f.max_speed_after_1s,
+                        f.momentum.x,
+                        f.momentum.y
+                    ),
+                );
+            }
+            Err(e) => report(&format!("still water 10 s ({name})"), false, e),
+        }
+    }
+    // The paper dam break to 1.5 s.
+    let db = load("dam_break.ron")?;
+    let (n, steps, wall, err, _) = complete(&db, 1.5);
+    report(
+        "dam break to 1.5 s",
+        err.is_none(),
+        format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
+    );
+    // Multi-resolution variants to 0.4 s (the column is 80 x 160 fine spacings).
+    let mr = load("dam_break_mr.ron")?;
+    let layouts: Vec<Scene> = vec![
+        dam_break_layout(&mr, "alpha 3 (63 x 120 coarse)", &[3], &[((0, 0), (63, 120), 1), ((63, 0), (80, 120), 0), ((0, 120), (80, 160), 0)]),
+        dam_break_layout(&mr, "alpha 4 (64 x 120 coarse)", &[4], &[((0, 0), (64, 120), 1), ((64, 0), (80, 120), 0), ((0, 120), (80, 160), 0)]),
+        dam_break_layout(
+            &mr,
+            "three levels 1, 2, 4",
+            &[2, 4],
+            &[((0, 0), (48, 96), 2), ((48, 0), (64, 96), 1), ((0, 96), (64, 128), 1), ((64, 0), (80, 128), 0), ((0, 128), (80, 160), 0)],
+        ),
+        dam_break_layout(&mr, "coarse up to the free surface", &[2], &[((0, 0), (64, 160), 1), ((64, 0), (80, 160), 0)]),
+        dam_break_layout(
+            &mr,
+            "coarse front carried into the splash",
+            &[2],
+            &[((40, 0), (80, 40), 1), ((0, 0), (40, 40), 0), ((0, 40), (80, 160), 0)],
+        ),
+    ];
+    for s in &layouts {
+        let (n, steps, wall, err, _) = complete(s, 0.4);
+        report(
+            &format!("multi-resolution dam break to 0.4 s, {}", s.name),
+            err.is_none(),
+            format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
+        );
+    }
+    // The landslide to 2.5 s: the slide stops with its tip on the toe.
+    for name in ["landslide.ron", "landslide_mr.ron"] {
+        let s = load(name)?;
+        let (n, steps, wall, err, lowest) = complete(&s, s.end_time_s);
+        // Where the body's lowest particle started, from the build, and how far it should drop.
+        let start = build::body_particles(&s).iter().map(|(p, _)| p.position.0.y).fold(f64::INFINITY, f64::min);
+        let stop = match s.bodies.first().map(|b| b.motion) {
+            Some(Motion::Landslide(m)) => m.stop_drop_m,
+            _ => f64::NAN,
+        };
+        let drop = start - lowest;
+        let ok = err.is_none() && (drop - stop).abs() < 1e-9;
+        report(
+            &format!("landslide to 2.5 s ({name})"),
+            ok,
+            format!(
+                "{n} particles, {steps} steps, {wall:.0} s, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}",
+                err.map_or(String::new(), |e| format!(": {e}"))
+            ),
+        );
+    }
+    if failed.is_empty() { Ok(()) } else { Err(format!("{} case(s) out of bounds: {}", failed.len(), failed.join("; "))) }
+}
