@@ -147,6 +147,20 @@ fn resume_continues_a_run_bit_for_bit() {
 }
 
 #[test]
+fn a_scene_too_large_for_the_memory_is_refused_before_building() {
+    // 5e-5 m spacing: 3.2e7 fluid particles, about 30 GiB at 1 KiB each (this machine has 24).
+    let dir = temp_dir("large");
+    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
+    let text = text.replacen("spacing_m: 0.005", "spacing_m: 0.00005", 1).replacen("radius_m: Some(0.02)", "radius_m: Some(0.0001)", 1);
+    let path = dir.join("huge.ron");
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    rejected(&mrmps(&["check", p]), 2, &["would build about", "--allow-large"]);
+    rejected(&mrmps(&["run", p, "--out", dir.join("o").to_str().unwrap()]), 2, &["GiB available"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn bad_viewer_and_vtk_options_are_rejected() {
     let dir = temp_dir("opts");
     let out = dir.to_str().unwrap();
@@ -253,12 +267,19 @@ fn bad_arguments_are_rejected() {
 
 #[test]
 fn a_run_that_blows_up_stops_naming_the_step_and_keeps_its_outputs() {
-    // Gravity of 10^7 m/s^2 throws the water through the bottom in the first steps.
+    // Gravity of 10^7 m/s^2 at once crushes the water against the bottom in the first steps
+    // (the sound speed raised to what `check` asks for such a gravity, 4,000 m/s).
     let dir = temp_dir("blowup");
-    let scene = variant(&dir, "gravity_m_s2: (0.0, -9.81)", "gravity_m_s2: (0.0, -1.0e7)");
+    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
+    let text = text
+        .replacen("gravity_m_s2: (0.0, -9.81)", "gravity_m_s2: (0.0, -1.0e7)", 1)
+        .replacen("sound_speed_m_s: 20.0", "sound_speed_m_s: 4000.0", 1)
+        .replacen("gravity_ramp_s: 0.2", "gravity_ramp_s: 0.0", 1);
+    let scene = dir.join("scene.ron");
+    std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
-    let o = mrmps(&["run", &scene, "--out", out.to_str().unwrap(), "--until", "0.1"]);
-    rejected(&o, 1, &["run stopped at step", "particle", "left the domain"]);
+    let o = mrmps(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--until", "0.002"]);
+    rejected(&o, 1, &["run stopped at step", "particle", "n/n0", "above 1.5"]);
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"status\": \"stopped\""), "{summary}");
     assert!(std::fs::read_to_string(out.join("bottom_pressure.csv")).unwrap().starts_with("t_s,p_pa\n"));

@@ -26,6 +26,9 @@ enum Command {
     Check {
         /// Scene file (RON).
         scene: PathBuf,
+        /// Build the particles even if they may not fit in memory.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Run a scene, writing probes (CSV) and summary.json into the output folder.
     Run {
@@ -61,6 +64,9 @@ enum Command {
         /// the end (for `mrmps resume`).
         #[arg(long, value_name = "SECONDS")]
         checkpoint_every: Option<f64>,
+        /// Build the particles even if they may not fit in memory.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Continue a run from a checkpoint (bit for bit the same as the uninterrupted run); the
     /// outputs in the folder start at the checkpoint's time.
@@ -122,10 +128,12 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Check { scene } => run::check(&scene),
-        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } => {
-            run::run(&scene, &out, &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every })
-        }
+        Command::Check { scene, allow_large } => run::check(&scene, allow_large),
+        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every, allow_large } => run::run(
+            &scene,
+            &out,
+            &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, allow_large },
+        ),
         Command::Resume { checkpoint, out, until, threads, force, checkpoint_every } => run::resume(
             &checkpoint,
             &out,
@@ -138,6 +146,7 @@ fn main() -> ExitCode {
                 vtk_every: None,
                 force,
                 checkpoint_every,
+                allow_large: true,
             },
         ),
     };

@@ -22,8 +22,9 @@ fn counts_line(c: &RoleCounts) -> String {
 }
 
 /// `mrmps check SCENE`.
-pub fn check(path: &Path) -> Result<(), Failure> {
+pub fn check(path: &Path, allow_large: bool) -> Result<(), Failure> {
     let scene = load(path)?;
+    check_memory(&scene, allow_large)?;
     let particles = build::particles(&scene);
     let counts = RoleCounts::of(&particles);
     let p = MpsParams::from_scene(&scene);
@@ -197,11 +198,43 @@ pub struct RunOptions {
     pub force: bool,
     /// Simulated seconds between checkpoints (`DIR/checkpoint.mrmps`), if any.
     pub checkpoint_every: Option<f64>,
+    /// Build the particles even if they may not fit in memory.
+    pub allow_large: bool,
+}
+
+/// Memory a run needs per particle, bytes: the components (about 90), the cell-sorted table
+/// (about 150) and the pair list (about 12 neighbours of 28 bytes), rounded up.
+pub const BYTES_PER_PARTICLE: f64 = 1024.0;
+
+/// Memory the machine has available, bytes (`MemAvailable` of /proc/meminfo; 8 GiB where that
+/// cannot be read).
+fn available_memory() -> f64 {
+    let kib = fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines().find(|l| l.starts_with("MemAvailable:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse::<f64>().ok())
+    });
+    kib.map_or(8.0 * 1024.0 * 1024.0 * 1024.0, |k| k * 1024.0)
+}
+
+/// Refuses a scene whose particles would not fit in the available memory, unless `allow`.
+fn check_memory(scene: &Scene, allow: bool) -> Result<(), Failure> {
+    let need = scene.estimated_particles() * BYTES_PER_PARTICLE;
+    let have = available_memory();
+    if need > have && !allow {
+        return Err(Failure::input(format!(
+            "scene {:?} would build about {:.3e} particles, needing about {:.1} GiB, more than the {:.1} GiB available; pass --allow-large to try anyway",
+            scene.name,
+            scene.estimated_particles(),
+            need / 1073741824.0,
+            have / 1073741824.0
+        )));
+    }
+    Ok(())
 }
 
 /// `mrmps run SCENE --out DIR [options]`.
 pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let scene = load(path)?;
+    check_memory(&scene, opt.allow_large)?;
     let text = fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read scene file: {e}", path.display())))?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;

@@ -84,9 +84,11 @@ impl Viewer {
     pub fn open(target: &Target, scene: &Scene, every: u64, color_by: ColorBy) -> Result<Self, String> {
         let builder = rerun::RecordingStreamBuilder::new("mrmps");
         let rec = match target {
-            Target::Spawn => builder
-                .spawn()
-                .map_err(|e| format!("cannot start the Rerun viewer (is `rerun` on the PATH? `pip install rerun-sdk==0.36.3`): {e}"))?,
+            Target::Spawn => builder.spawn().map_err(|e| {
+                // The SDK's message goes on for lines (install hints, the whole PATH): keep its first.
+                let first = e.to_string().lines().next().unwrap_or_default().to_string();
+                format!("cannot start the Rerun viewer: {first} (install it with `pip install rerun-sdk==0.36.3`)")
+            })?,
             Target::Connect(None) => builder.connect_grpc().map_err(rr_err)?,
             Target::Connect(Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr_err)?,
             Target::Save(path) => builder.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?,

@@ -5,20 +5,23 @@
 //!   wave gauges within one spacing, no particle out (the still-water bounds of issue 2), with
 //!   the largest speed after 1 s and the fluid momentum;
 //! - the paper dam break to t = 1.5 s (the impact on the far wall, the jet, its plunge and the
-//!   sloshing back): completes with every health guard on (no non-finite value, no particle out
-//!   of the domain or through a wall, none faster than sound) and keeps its particles;
-//! - multi-resolution dam breaks to 0.4 s (past the impact): `alpha` = 3 and 4, three levels
-//!   (1, 2, 4), a coarse region up to the free surface, and a coarse region at the front that is
-//!   carried into the splash on the far wall: complete with the guards on;
+//!   sloshing back), in a tank four times as high as the paper's (whose walls the jet tops at
+//!   about 0.4 s; it climbs to 0.9 m): completes with every health guard on (no non-finite value, no particle out of the
+//!   domain or through a wall, none faster than sound or crushed) and keeps its particles;
+//! - multi-resolution dam breaks to 0.4 s (past the impact), in the same taller tank: `alpha` =
+//!   3 and 4, three levels (1, 2, 4), a coarse region up to the free surface, and a coarse
+//!   region at the front that is carried into the splash on the far wall: complete with the
+//!   guards on;
 //! - the landslide to 2.5 s: completes and the slide ends at rest with its tip on the toe.
 //!
 //! A sound speed too low for stability, or a Courant number above 1, is rejected by `check`
-//! (unit tests in `scene.rs`); it is not a run.
+//! (unit tests in `scene.rs`); it is not a run. `--only TEXT` runs the cases whose name
+//! contains TEXT.
 
 use mrmps_engine::Simulation;
 use mrmps_engine::build;
 use mrmps_engine::components::Role;
-use mrmps_engine::scene::{FluidBlock, LevelSpec, Motion, Scene};
+use mrmps_engine::scene::{Motion, Scene};
 use mrmps_engine::validation;
 
 /// Runs `scene` to `until` with every guard on; returns (particles, steps, wall s, error, the
@@ -44,24 +47,11 @@ fn complete(scene: &Scene, until: f64) -> (usize, u64, f64, Option<String>, f64)
     (sim.counts().total(), sim.steps(), wall, (!kept).then(|| "particle count changed".to_string()), lowest)
 }
 
-/// A fluid block in fine spacings: lower-left corner, upper-right corner, level.
-type Block = ((u32, u32), (u32, u32), u8);
-
-/// The dam break with `blocks` and `levels` ratios.
-fn dam_break_layout(mr: &Scene, name: &str, levels: &[u32], blocks: &[Block]) -> Scene {
-    let mut s = mr.clone();
-    let l0 = s.numerics.spacing_m;
-    s.name = name.to_string();
-    s.levels = levels.iter().map(|&r| LevelSpec { spacing_ratio: r }).collect();
-    s.fluid = blocks
-        .iter()
-        .map(|&((x0, y0), (x1, y1), level)| FluidBlock { min_m: (x0 as f64 * l0, y0 as f64 * l0), max_m: (x1 as f64 * l0, y1 as f64 * l0), level })
-        .collect();
-    s
-}
-
-pub fn run(_args: &[String]) -> Result<(), String> {
+pub fn run(args: &[String]) -> Result<(), String> {
     let root = crate::root();
+    // `--only TEXT`: just the cases whose name contains TEXT.
+    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).cloned();
+    let wanted = |case: &str| only.as_ref().is_none_or(|o| case.contains(o.as_str()));
     let load = |name: &str| Scene::load(&root.join("scenes").join(name)).map_err(|e| e.to_string());
     let mut failed = Vec::new();
     let mut report = |case: &str, ok: bool, figures: String| {
@@ -72,6 +62,9 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     };
     // Still water, 10 s.
     for name in ["still_water.ron", "still_water_mr.ron"] {
+        if !wanted(&format!("still water 10 s ({name})")) {
+            continue;
+        }
         let mut s = load(name)?;
         s.end_time_s = 10.0;
         let l0 = s.numerics.spacing_m;
@@ -97,34 +90,24 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             Err(e) => report(&format!("still water 10 s ({name})"), false, e),
         }
     }
-    // The paper dam break to 1.5 s.
-    let db = load("dam_break.ron")?;
-    let (n, steps, wall, err, _) = complete(&db, 1.5);
-    report(
-        "dam break to 1.5 s",
-        err.is_none(),
-        format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
-    );
+    // The paper dam break to 1.5 s, in a tank four times as high (the paper's walls are as
+    // high as the column, 29.2 cm; the jet up the far wall tops them at about 0.4 s and reached
+    // 0.90 m at 0.61 s in a tank twice as high).
+    let mut db = load("dam_break.ron")?;
+    db.tank.height_m *= 4.0;
+    if wanted("dam break to 1.5 s") {
+        let (n, steps, wall, err, _) = complete(&db, 1.5);
+        report(
+            "dam break to 1.5 s",
+            err.is_none(),
+            format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
+        );
+    }
     // Multi-resolution variants to 0.4 s (the column is 80 x 160 fine spacings).
-    let mr = load("dam_break_mr.ron")?;
-    let layouts: Vec<Scene> = vec![
-        dam_break_layout(&mr, "alpha 3 (63 x 120 coarse)", &[3], &[((0, 0), (63, 120), 1), ((63, 0), (80, 120), 0), ((0, 120), (80, 160), 0)]),
-        dam_break_layout(&mr, "alpha 4 (64 x 120 coarse)", &[4], &[((0, 0), (64, 120), 1), ((64, 0), (80, 120), 0), ((0, 120), (80, 160), 0)]),
-        dam_break_layout(
-            &mr,
-            "three levels 1, 2, 4",
-            &[2, 4],
-            &[((0, 0), (48, 96), 2), ((48, 0), (64, 96), 1), ((0, 96), (64, 128), 1), ((64, 0), (80, 128), 0), ((0, 128), (80, 160), 0)],
-        ),
-        dam_break_layout(&mr, "coarse up to the free surface", &[2], &[((0, 0), (64, 160), 1), ((64, 0), (80, 160), 0)]),
-        dam_break_layout(
-            &mr,
-            "coarse front carried into the splash",
-            &[2],
-            &[((40, 0), (80, 40), 1), ((0, 0), (40, 40), 0), ((0, 40), (80, 160), 0)],
-        ),
-    ];
-    for s in &layouts {
+    let mut mr = load("dam_break_mr.ron")?;
+    mr.tank.height_m *= 2.0;
+    let layouts = validation::hard_dam_break_layouts(&mr, 80, 160);
+    for s in layouts.iter().filter(|s| wanted(&format!("multi-resolution dam break to 0.4 s, {}", s.name))) {
         let (n, steps, wall, err, _) = complete(s, 0.4);
         report(
             &format!("multi-resolution dam break to 0.4 s, {}", s.name),
@@ -133,7 +116,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         );
     }
     // The landslide to 2.5 s: the slide stops with its tip on the toe.
-    for name in ["landslide.ron", "landslide_mr.ron"] {
+    for name in ["landslide.ron", "landslide_mr.ron"].into_iter().filter(|n| wanted(&format!("landslide to 2.5 s ({n})"))) {
         let s = load(name)?;
         let (n, steps, wall, err, lowest) = complete(&s, s.end_time_s);
         // Where the body's lowest particle started, from the build, and how far it should drop.

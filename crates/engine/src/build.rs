@@ -147,6 +147,7 @@ pub fn domain(scene: &Scene) -> Domain {
         max: DVec2::new(t.width_m + thick, t.height_m + headroom),
         slope: t.slope,
         inner_width: t.width_m,
+        wall_height: t.height_m,
         wall_tolerance: l0,
     }
 }

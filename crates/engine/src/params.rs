@@ -137,6 +137,8 @@ pub struct Domain {
     pub slope: Option<crate::scene::Slope>,
     /// Inner width of the tank, m (the inner faces are `x = 0`, `x = inner_width`, `y = 0`).
     pub inner_width: f64,
+    /// Height of the side walls and the slope, m: above it a particle passes over, not through.
+    pub wall_height: f64,
     /// How far past an inner face a fluid particle may be before it counts as through the wall,
     /// m (one spacing: the first wall layer sits half a spacing out).
     pub wall_tolerance: f64,
@@ -146,13 +148,14 @@ impl Domain {
     /// The wall a fluid particle at `p` has passed through, if any.
     pub fn through_wall(&self, p: DVec2) -> Option<&'static str> {
         let tol = self.wall_tolerance;
-        if p.y < -tol {
+        let below_top = p.y <= self.wall_height;
+        if p.y < -tol && p.x >= -tol && p.x <= self.inner_width + tol {
             Some("bottom")
-        } else if p.x < -tol {
+        } else if p.x < -tol && below_top {
             Some("left wall")
-        } else if p.x > self.inner_width + tol {
+        } else if p.x > self.inner_width + tol && below_top {
             Some("right wall")
-        } else if self.slope.is_some_and(|s| s.depth_below(p.x, p.y) > tol) {
+        } else if below_top && self.slope.is_some_and(|s| s.depth_below(p.x, p.y) > tol) {
             Some("slope")
         } else {
             None

@@ -443,6 +443,31 @@ impl Scene {
         Ok(scene)
     }
 
+    /// An upper estimate of the particles the scene builds, without building them: the fluid
+    /// blocks' cells at their level's spacing, and the boundary layers around the tank's
+    /// perimeter (bottom and both sides, slope included, at the finest spacing) and bodies.
+    pub fn estimated_particles(&self) -> f64 {
+        let l0 = self.numerics.spacing_m;
+        let fluid: f64 = self
+            .fluid
+            .iter()
+            .map(|b| {
+                let s = l0 * self.spacing_ratio(b.level.min(self.levels.len() as u8)) as f64;
+                ((b.max_m.0 - b.min_m.0) / s).abs().ceil() * ((b.max_m.1 - b.min_m.1) / s).abs().ceil()
+            })
+            .sum();
+        let t = &self.tank;
+        let layers = (t.wall_layers + t.ghost_layers) as f64;
+        let slope = t.slope.map_or(0.0, |s| t.height_m / s.angle_deg.to_radians().sin().max(1e-3));
+        let boundary = layers * ((t.width_m + 2.0 * t.height_m + slope) / l0 + 2.0 * layers);
+        let bodies: f64 = self
+            .bodies
+            .iter()
+            .map(|b| ConvexPolygon::new(&b.vertices_m).map_or(0.0, |p| ((p.max.0 - p.min.0) / l0 + 2.0) * ((p.max.1 - p.min.1) / l0 + 2.0)))
+            .sum();
+        fluid + boundary + bodies
+    }
+
     /// Kernel radius `re` of the finest level, m.
     pub fn kernel_radius(&self) -> f64 {
         self.numerics.spacing_m * self.numerics.kernel_ratio

@@ -323,3 +323,54 @@ pub fn landslide_run(scene: &Scene, threads: usize, until_s: f64) -> Result<Land
         wall_s: start.elapsed().as_secs_f64(),
     })
 }
+
+/// A fluid block in whole spacings `l0`: lower-left corner, upper-right corner, level.
+pub type LatticeBlock = ((u32, u32), (u32, u32), u8);
+
+/// `scene` (a dam break) with its fluid replaced by `blocks` (in spacings of its `l0`) and its
+/// coarser levels by `levels` (spacing ratios): the multi-resolution layouts of the stress
+/// cases and the report.
+pub fn with_layout(scene: &Scene, name: &str, levels: &[u32], blocks: &[LatticeBlock]) -> Scene {
+    let mut s = scene.clone();
+    let l0 = s.numerics.spacing_m;
+    s.name = name.to_string();
+    s.levels = levels.iter().map(|&r| crate::scene::LevelSpec { spacing_ratio: r }).collect();
+    s.fluid = blocks
+        .iter()
+        .map(|&((x0, y0), (x1, y1), level)| crate::scene::FluidBlock {
+            min_m: (x0 as f64 * l0, y0 as f64 * l0),
+            max_m: (x1 as f64 * l0, y1 as f64 * l0),
+            level,
+        })
+        .collect();
+    s
+}
+
+/// The multi-resolution dam-break layouts of the hard cases for a column `w x h` spacings wide
+/// and high (80 x 160 at the paper's spacing, where they are 63 x 120 at `alpha` = 3, 64 x 120
+/// at `alpha` = 4, 48 x 96 at level 2 inside 64 x 128 at level 1, 64 x 160 up to the surface,
+/// and 40 x 40 at the bottom right): `alpha` = 3 and 4, three levels (1, 2, 4), a coarse region
+/// up to the free surface, and a coarse region at the front that the surge carries into the
+/// splash on the far wall. `w` must be a multiple of 10 and `h` of 20.
+pub fn hard_dam_break_layouts(mr: &Scene, w: u32, h: u32) -> Vec<Scene> {
+    let down = |v: u32, m: u32| v - v % m;
+    let (c, y) = (down(w * 4 / 5, 4), down(h * 3 / 4, 12));
+    let (x3, x2, y2, y1) = (down(c, 3), down(w * 3 / 5, 4), down(h * 3 / 5, 4), down(h * 4 / 5, 2));
+    vec![
+        with_layout(mr, "alpha 3", &[3], &[((0, 0), (x3, y), 1), ((x3, 0), (w, y), 0), ((0, y), (w, h), 0)]),
+        with_layout(mr, "alpha 4", &[4], &[((0, 0), (c, y), 1), ((c, 0), (w, y), 0), ((0, y), (w, h), 0)]),
+        with_layout(
+            mr,
+            "three levels 1, 2, 4",
+            &[2, 4],
+            &[((0, 0), (x2, y2), 2), ((x2, 0), (c, y2), 1), ((0, y2), (c, y1), 1), ((c, 0), (w, y1), 0), ((0, y1), (w, h), 0)],
+        ),
+        with_layout(mr, "coarse up to the free surface", &[2], &[((0, 0), (c, h), 1), ((c, 0), (w, h), 0)]),
+        with_layout(
+            mr,
+            "coarse front carried into the splash",
+            &[2],
+            &[((w / 2, 0), (w, w / 2), 1), ((0, 0), (w / 2, w / 2), 0), ((0, w / 2), (w, h), 0)],
+        ),
+    ]
+}

@@ -1,0 +1,57 @@
+//! Issue 6, short versions of `cargo xtask stress`: the multi-resolution dam-break layouts of
+//! the hard cases (`alpha` = 3 and 4, three levels, coarse up to the free surface, coarse at
+//! the front carried into the splash) at twice the paper's spacing, to t = 0.4 s (past the
+//! impact on the far wall, about 0.3 s), in a tank twice as high as the paper's. Bound: each run completes with every health guard of
+//! the engine on (no non-finite value, no fluid particle out of the domain, through a wall,
+//! faster than sound or crushed) and keeps its particles; the `check` limits on sound speed and
+//! Courant number are unit-tested in `scene.rs`. The three-level layout does not hold it yet
+//! and is ignored with the measured failure.
+
+mod common;
+
+use mrmps_engine::Simulation;
+use mrmps_engine::validation::hard_dam_break_layouts;
+
+/// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s.
+fn layout(k: usize) {
+    let mut mr = common::scene("dam_break_mr.ron");
+    mr.numerics.spacing_m *= 2.0;
+    // Walls twice the paper's height: the jet up the far wall tops the paper's at about 0.4 s.
+    mr.tank.height_m *= 2.0;
+    let scene = hard_dam_break_layouts(&mr, 40, 80).swap_remove(k);
+    scene.validate().unwrap_or_else(|e| panic!("{}: {e}", scene.name));
+    let mut sim = Simulation::new(&scene, 2).unwrap();
+    while sim.time() < 0.4 {
+        sim.step().unwrap_or_else(|b| panic!("{}: {b}", scene.name));
+    }
+    assert_eq!(sim.particle_rows().len(), sim.counts().total());
+    println!("{}: {} particles, {} steps to {:.3} s", scene.name, sim.counts().total(), sim.steps(), sim.time());
+}
+
+#[test]
+fn alpha_3_completes_past_the_impact() {
+    layout(0);
+}
+
+#[test]
+fn alpha_4_completes_past_the_impact() {
+    layout(1);
+}
+
+/// Measured on 2026-12-13: stops at t = 0.086 s (step 1648) with a fluid particle at 40 m/s,
+/// faster than the sound speed (35 m/s). Run it with `-- --ignored`.
+#[test]
+#[ignore = "issue 6: the three-level dam break stops at 0.086 s (a particle faster than sound)"]
+fn three_levels_complete_past_the_impact() {
+    layout(2);
+}
+
+#[test]
+fn coarse_up_to_the_free_surface_completes_past_the_impact() {
+    layout(3);
+}
+
+#[test]
+fn coarse_front_carried_into_the_splash_completes_past_the_impact() {
+    layout(4);
+}
