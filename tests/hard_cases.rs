@@ -4,8 +4,7 @@
 //! impact on the far wall, about 0.3 s), in a tank twice as high as the paper's. Bound: each run completes with every health guard of
 //! the engine on (no non-finite value, no fluid particle out of the domain, through a wall,
 //! faster than sound or crushed) and keeps its particles; the `check` limits on sound speed and
-//! Courant number are unit-tested in `scene.rs`. The three-level layout does not hold it yet
-//! and is ignored with the measured failure.
+//! Courant number are unit-tested in `scene.rs`.
 
 mod common;
 
@@ -38,10 +37,10 @@ fn alpha_4_completes_past_the_impact() {
     layout(1);
 }
 
-/// Measured on 2026-12-13: stops at t = 0.086 s (step 1648) with a fluid particle at 40 m/s,
-/// faster than the sound speed (35 m/s). Run it with `-- --ignored`.
+/// Before the blend base (multi_resolution.rs) this stopped at t = 0.086 s with a particle
+/// faster than sound: a level-2 particle blended towards level 0 left out its level-1
+/// neighbours in the rest of its terms.
 #[test]
-#[ignore = "issue 6: the three-level dam break stops at 0.086 s (a particle faster than sound)"]
 fn three_levels_complete_past_the_impact() {
     layout(2);
 }

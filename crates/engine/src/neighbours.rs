@@ -53,6 +53,11 @@ pub struct ParticleTable {
     /// Multi-resolution scenes: the weight of the split route in the slot's pair terms (1:
     /// split or finest level, 0: not split, between: blended). Empty otherwise.
     pub split_weight: Vec<f64>,
+    /// Multi-resolution scenes: the level whose scale the rest of a blended slot's pair terms
+    /// (weight `1 - split_weight`) were evaluated at: its own level, or a finer one that is
+    /// within its split radius while the finest one is only in the blend band (three or more
+    /// levels). Empty otherwise.
+    pub blend_base: Vec<u8>,
     /// Grid cell the slot was binned in.
     pub cell: Vec<u32>,
     /// Position at binning, m (for the skin check).

@@ -226,10 +226,16 @@ pub fn number_density_mr(
     pairs.blocks.resize_with(blocks, Default::default);
     t.scale_level.resize(t.len(), 0);
     t.split_weight.resize(t.len(), 0.0);
+    t.blend_base.resize(t.len(), 0);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let scan = Scan { p, ratio, margin, ghat: if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO }, grid: &grid, pos, binned, selfs: &selfs };
-    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.scale_level.par_chunks_mut(BLOCK)).zip(t.split_weight.par_chunks_mut(BLOCK));
-    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, scale_out), weight_out)))| {
+    let outputs = t
+        .n
+        .par_chunks_mut(BLOCK)
+        .zip(t.scale_level.par_chunks_mut(BLOCK))
+        .zip(t.split_weight.par_chunks_mut(BLOCK))
+        .zip(t.blend_base.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, (((n_out, scale_out), weight_out), base_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.j.clear();
@@ -243,6 +249,7 @@ pub fn number_density_mr(
             *n_i = 0.0;
             scale_out[k] = level[i];
             weight_out[k] = 1.0;
+            base_out[k] = level[i];
             if role[i].is_ghost() {
                 blk.offsets.push(blk.j.len() as u32);
                 continue;
@@ -274,12 +281,29 @@ pub fn number_density_mr(
                     break 'finer;
                 }
             }
+            // What the rest of a blended particle is evaluated at: its own scale, unless a
+            // coarser level than lf but finer than its own is within its split radius (three or
+            // more levels): then that level's split route, so that those neighbours are never
+            // left out (the unsplit route sees only its own level and coarser ones).
+            let mut base = li;
+            if lambda < 1.0 {
+                for lj in lf + 1..li {
+                    let sj = p.spacing(lj as u8);
+                    let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
+                    let cells = ((split_r + margin) / grid.levels[lj].cell).ceil() as u32;
+                    if grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r) < split_r * split_r {
+                        base = lj;
+                        break;
+                    }
+                }
+            }
             scale_out[k] = lf as u8;
             weight_out[k] = lambda;
+            base_out[k] = base as u8;
             local.clear();
             let mut n = 0.0;
             if lambda < 1.0 {
-                n += scan.route(i, li, li, 1.0 - lambda, false, &mut local);
+                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local);
             }
             if lambda > 0.0 {
                 n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local);
@@ -323,7 +347,7 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                 let i = blk.first + k;
                 for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
-                    if t.scale_level[i] == t.scale_level[j] && t.split_weight[i] == t.split_weight[j] {
+                    if t.scale_level[i] == t.scale_level[j] && t.split_weight[i] == t.split_weight[j] && t.blend_base[i] == t.blend_base[j] {
                         continue;
                     }
                     let mass_ratio = (p.spacing(t.level[j]) / p.spacing(t.level[i])).powi(2);
