@@ -183,6 +183,13 @@ pub fn pressure_at(table: &ParticleTable, grid: &CellGrid, point: DVec2, radius:
 /// each column; a column without fluid counts as dry (0). Averaging a few columns reads the
 /// level of the surface rather than the jitter of its single top particles.
 pub fn surface_level(table: &ParticleTable, params: &MpsParams, x: f64, columns: usize) -> f64 {
+    let top = column_tops(table, params, x, columns);
+    top.iter().map(|t| if t.is_finite() { *t } else { 0.0 }).sum::<f64>() / columns as f64
+}
+
+/// The top edge (`y + s/2`) of the highest fluid particle in each of `columns` columns of
+/// width `l0` centred on `x`; minus infinity for a column without fluid.
+fn column_tops(table: &ParticleTable, params: &MpsParams, x: f64, columns: usize) -> Vec<f64> {
     let l0 = params.l0;
     let left = x - 0.5 * columns as f64 * l0;
     let mut top = vec![f64::NEG_INFINITY; columns];
@@ -196,7 +203,7 @@ pub fn surface_level(table: &ParticleTable, params: &MpsParams, x: f64, columns:
             *t = t.max(p.y + 0.5 * params.spacing(table.level[k]));
         }
     }
-    top.iter().map(|t| if t.is_finite() { *t } else { 0.0 }).sum::<f64>() / columns as f64
+    top
 }
 
 /// Free-surface elevation at `x`, m (NaN where the window is dry): the window `window` wide
@@ -207,21 +214,8 @@ pub fn surface_level(table: &ParticleTable, params: &MpsParams, x: f64, columns:
 /// particles shows; averaging a few columns reads the surface rather than single particles.
 /// A drop thrown above the surface counts where it is.
 pub fn surface_elevation(table: &ParticleTable, params: &MpsParams, x: f64, window: f64) -> f64 {
-    let l0 = params.l0;
-    let columns = ((window / l0).round() as usize).max(1);
-    let left = x - 0.5 * columns as f64 * l0;
-    let mut top = vec![f64::NEG_INFINITY; columns];
-    for (k, (p, role)) in table.pos.iter().zip(&table.role).enumerate() {
-        if *role != Role::Fluid {
-            continue;
-        }
-        let c = ((p.x - left) / l0).floor();
-        if c >= 0.0 && (c as usize) < columns {
-            let t = &mut top[c as usize];
-            *t = t.max(p.y + 0.5 * params.spacing(table.level[k]));
-        }
-    }
-    let wet: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    let columns = ((window / params.l0).round() as usize).max(1);
+    let wet: Vec<f64> = column_tops(table, params, x, columns).into_iter().filter(|t| t.is_finite()).collect();
     if wet.is_empty() { f64::NAN } else { wet.iter().sum::<f64>() / wet.len() as f64 }
 }
 

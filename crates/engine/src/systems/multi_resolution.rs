@@ -229,12 +229,11 @@ pub fn number_density_mr(
     t.blend_base.resize(t.len(), 0);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let scan = Scan { p, ratio, margin, ghat: if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO }, grid: &grid, pos, binned, selfs: &selfs };
-    let outputs = t
-        .n
-        .par_chunks_mut(BLOCK)
-        .zip(t.scale_level.par_chunks_mut(BLOCK))
-        .zip(t.split_weight.par_chunks_mut(BLOCK))
-        .zip(t.blend_base.par_chunks_mut(BLOCK));
+    let outputs =
+        t.n.par_chunks_mut(BLOCK)
+            .zip(t.scale_level.par_chunks_mut(BLOCK))
+            .zip(t.split_weight.par_chunks_mut(BLOCK))
+            .zip(t.blend_base.par_chunks_mut(BLOCK));
     pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, (((n_out, scale_out), weight_out), base_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
