@@ -2,7 +2,7 @@
 //! or replaced, tokens and extreme numbers inserted; a fixed-seed generator, so a failure can be
 //! replayed) go through the parser and the validator: no panic, and every rejection is one line
 //! that names a file position (`line:col`) or a field. A mutated scene that validates and stays
-//! small (under 6,000 particles) is also built and its initial state evaluated, so that what the
+//! small (`Scene::estimated_particles` under 6,000) is also built and its initial state evaluated, so that what the
 //! validator lets through cannot crash the engine either. 2,000 cases per scene; each parse is
 //! bounded by the input size, so there is no loop to hang in.
 
@@ -98,14 +98,6 @@ fn mutate(rng: &mut Rng, text: &str) -> String {
     String::from_utf8_lossy(&s).into_owned()
 }
 
-/// Particles a validated scene would build, roughly (fluid area and wall layers per spacing^2).
-fn rough_count(s: &Scene) -> f64 {
-    let l0 = s.numerics.spacing_m;
-    let t = &s.tank;
-    let fluid: f64 = s.fluid.iter().map(|b| (b.max_m.0 - b.min_m.0) * (b.max_m.1 - b.min_m.1)).sum::<f64>() / (l0 * l0);
-    fluid + 3.0 * (t.width_m + 2.0 * t.height_m) / l0 * (t.wall_layers + t.ghost_layers) as f64
-}
-
 #[test]
 fn mutated_scenes_never_panic_and_every_rejection_is_one_line_naming_its_place() {
     let names =
@@ -127,7 +119,7 @@ fn mutated_scenes_never_panic_and_every_rejection_is_one_line_naming_its_place()
                 }
                 Ok(s) => {
                     accepted += 1;
-                    if rough_count(&s) < 6_000.0 {
+                    if s.estimated_particles() < 6_000.0 {
                         let ok = catch_unwind(AssertUnwindSafe(|| {
                             let _ = build::particles(&s);
                             let _ = Simulation::new(&s, 1);

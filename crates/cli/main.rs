@@ -34,36 +34,8 @@ enum Command {
     Run {
         /// Scene file (RON).
         scene: PathBuf,
-        /// Output folder (created if missing).
-        #[arg(long)]
-        out: PathBuf,
-        /// Simulated end time, s (default: the scene's end_time_s).
-        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-        until: Option<f64>,
-        /// Threads of the pair loops (default: all cores).
-        #[arg(long, value_name = "N")]
-        threads: Option<usize>,
-        /// Log to Rerun: spawn (a local viewer), connect[=URL] (a running one) or
-        /// save=FILE.rrd. Without it nothing of Rerun runs.
-        #[arg(long, value_name = "TARGET", value_parser = viewer::Target::parse)]
-        rerun: Option<viewer::Target>,
-        /// Steps between two Rerun frames (default: the scene's output.rerun_every_steps, 50).
-        #[arg(long, value_name = "K")]
-        rerun_every: Option<u64>,
-        /// Field the fluid particles are coloured by in Rerun.
-        #[arg(long, value_enum, default_value_t = viewer::ColorBy::Pressure)]
-        color_by: viewer::ColorBy,
-        /// Write ParaView frames (DIR/vtk/*.vtp and DIR/particles.pvd) every EVERY steps and of
-        /// the final state.
-        #[arg(long, value_name = "EVERY")]
-        vtk: Option<u64>,
-        /// Replace another run's outputs in the output folder.
-        #[arg(long)]
-        force: bool,
-        /// Write the full state to DIR/checkpoint.mrmps every SECONDS of simulated time and at
-        /// the end (for `mrmps resume`).
-        #[arg(long, value_name = "SECONDS")]
-        checkpoint_every: Option<f64>,
+        #[command(flatten)]
+        args: RunArgs,
         /// Build the particles even if they may not fit in memory.
         #[arg(long)]
         allow_large: bool,
@@ -73,22 +45,51 @@ enum Command {
     Resume {
         /// Checkpoint file (DIR/checkpoint.mrmps of an earlier run).
         checkpoint: PathBuf,
-        /// Output folder (created if missing).
-        #[arg(long)]
-        out: PathBuf,
-        /// Simulated end time, s (default: the scene's end_time_s).
-        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-        until: Option<f64>,
-        /// Threads of the pair loops (default: all cores).
-        #[arg(long, value_name = "N")]
-        threads: Option<usize>,
-        /// Replace another run's outputs in the output folder.
-        #[arg(long)]
-        force: bool,
-        /// Simulated seconds between further checkpoints.
-        #[arg(long, value_name = "SECONDS")]
-        checkpoint_every: Option<f64>,
+        #[command(flatten)]
+        args: RunArgs,
     },
+}
+
+/// What `run` and `resume` share: where the outputs go and what they hold.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Simulated end time, s (default: the scene's end_time_s).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    until: Option<f64>,
+    /// Threads of the pair loops (default: all cores).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Log to Rerun: spawn (a local viewer), connect[=URL] (a running one) or
+    /// save=FILE.rrd. Without it nothing of Rerun runs.
+    #[arg(long, value_name = "TARGET", value_parser = viewer::Target::parse)]
+    rerun: Option<viewer::Target>,
+    /// Steps between two Rerun frames (default: the scene's output.rerun_every_steps, 50).
+    #[arg(long, value_name = "K")]
+    rerun_every: Option<u64>,
+    /// Field the fluid particles are coloured by in Rerun.
+    #[arg(long, value_enum, default_value_t = viewer::ColorBy::Pressure)]
+    color_by: viewer::ColorBy,
+    /// Write ParaView frames (DIR/vtk/*.vtp and DIR/particles.pvd) every EVERY steps and of
+    /// the final state.
+    #[arg(long, value_name = "EVERY")]
+    vtk: Option<u64>,
+    /// Replace another run's outputs in the output folder.
+    #[arg(long)]
+    force: bool,
+    /// Write the full state to DIR/checkpoint.mrmps every SECONDS of simulated time and at
+    /// the end (for `mrmps resume`).
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint_every: Option<f64>,
+}
+
+impl RunArgs {
+    fn options(self, allow_large: bool) -> (PathBuf, run::RunOptions) {
+        let RunArgs { out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } = self;
+        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, allow_large })
+    }
 }
 
 /// A failure of the program: what to print and the exit status.
@@ -129,26 +130,15 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Check { scene, allow_large } => run::check(&scene, allow_large),
-        Command::Run { scene, out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every, allow_large } => run::run(
-            &scene,
-            &out,
-            &run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, allow_large },
-        ),
-        Command::Resume { checkpoint, out, until, threads, force, checkpoint_every } => run::resume(
-            &checkpoint,
-            &out,
-            &run::RunOptions {
-                until,
-                threads,
-                rerun: None,
-                rerun_every: None,
-                color_by: viewer::ColorBy::Pressure,
-                vtk_every: None,
-                force,
-                checkpoint_every,
-                allow_large: true,
-            },
-        ),
+        Command::Run { scene, args, allow_large } => {
+            let (out, opt) = args.options(allow_large);
+            run::run(&scene, &out, &opt)
+        }
+        Command::Resume { checkpoint, args } => {
+            // The checkpoint's particles were built once already.
+            let (out, opt) = args.options(true);
+            run::resume(&checkpoint, &out, &opt)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

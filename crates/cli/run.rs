@@ -93,18 +93,11 @@ fn prepare_out(out: &Path, force: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Writes `text` to `path` through a temporary file and a rename, so that the file is either
-/// complete or absent.
-pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+/// Writes `contents` to `path` through a temporary file and a rename, so that the file is
+/// either complete or absent.
+pub fn write_atomic(path: &Path, contents: impl AsRef<[u8]>) -> std::io::Result<()> {
     let tmp = partial(path);
-    fs::write(&tmp, text)?;
-    fs::rename(tmp, path)
-}
-
-/// [`write_atomic`] for bytes.
-fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = partial(path);
-    fs::write(&tmp, bytes)?;
+    fs::write(&tmp, contents)?;
     fs::rename(tmp, path)
 }
 
@@ -304,13 +297,15 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     let rr_fail = |e: String| Failure::run(e);
     let mut probes = ProbeFiles::create(out, &sim)?;
     let first = probes.write(&mut sim)?;
-    if let Some(v) = &view {
-        v.probes(&sim, &first).map_err(rr_fail)?;
-        v.frame(&mut sim).map_err(rr_fail)?;
-    }
-    if let Some(w) = &mut vtk {
+    if view.is_some() || vtk.is_some() {
         let rows = sim.particle_rows();
-        w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+        if let Some(v) = &view {
+            v.probes(&sim, &first).map_err(rr_fail)?;
+            v.frame(&sim, &rows).map_err(rr_fail)?;
+        }
+        if let Some(w) = &mut vtk {
+            w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+        }
     }
     let ck_fail = |e: std::io::Error| Failure::run(format!("cannot write {}: {e}", checkpoint_path.display()));
     let particles = sim.counts().total();
@@ -326,20 +321,23 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         let samples = probes.write(&mut sim)?;
         if let Some(v) = &view {
             v.probes(&sim, &samples).map_err(rr_fail)?;
-            if v.due(sim.steps()) {
-                v.frame(&mut sim).map_err(rr_fail)?;
-            }
         }
-        if let (Some(w), Some(every)) = (&mut vtk, opt.vtk_every)
-            && sim.steps().is_multiple_of(every)
-        {
+        // One copy of the particles for whichever frame is due.
+        let frame_due = view.as_ref().is_some_and(|v| v.due(sim.steps()));
+        let vtk_due = vtk.is_some() && opt.vtk_every.is_some_and(|every| sim.steps().is_multiple_of(every));
+        if frame_due || vtk_due {
             let rows = sim.particle_rows();
-            w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+            if let Some(v) = view.as_ref().filter(|_| frame_due) {
+                v.frame(&sim, &rows).map_err(rr_fail)?;
+            }
+            if let Some(w) = vtk.as_mut().filter(|_| vtk_due) {
+                w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
+            }
         }
         if let (Some(at), Some(every)) = (next_checkpoint, opt.checkpoint_every)
             && sim.time() >= at - 1e-12
         {
-            write_atomic_bytes(&checkpoint_path, &sim.checkpoint(scene_text)).map_err(ck_fail)?;
+            write_atomic(&checkpoint_path, sim.checkpoint(scene_text)).map_err(ck_fail)?;
             next_checkpoint = Some(((sim.time() / every).floor() + 1.0) * every);
         }
         progress.update(sim.time(), sim.steps());
@@ -351,19 +349,19 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     // The final state (the last good one after a stop: the step that failed is not written
     // back further than it got).
     let rows = sim.particle_rows();
-    write_atomic(&out.join("final_particles.csv"), &particles_csv(&rows, n0))
+    write_atomic(&out.join("final_particles.csv"), particles_csv(&rows, n0))
         .map_err(|e| Failure::run(format!("cannot write final_particles.csv: {e}")))?;
     if let Some(w) = &mut vtk {
         w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
     }
     if opt.checkpoint_every.is_some() && stopped.is_none() {
         // The final state, to continue the run further with a later --until.
-        write_atomic_bytes(&checkpoint_path, &sim.checkpoint(scene_text)).map_err(ck_fail)?;
+        write_atomic(&checkpoint_path, sim.checkpoint(scene_text)).map_err(ck_fail)?;
     }
     if let Some(v) = view {
         v.probes(&sim, &samples).map_err(rr_fail)?;
         if !v.due(sim.steps()) {
-            v.frame(&mut sim).map_err(rr_fail)?;
+            v.frame(&sim, &rows).map_err(rr_fail)?;
         }
         v.finish().map_err(rr_fail)?;
         if let Some(p) = &rrd {
@@ -372,7 +370,7 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     }
     let rate = particles as f64 * sim.steps() as f64 / wall.max(1e-9);
     let summary = summary_json(&scene, &sim, wall, rate, stopped.as_deref());
-    write_atomic(&out.join("summary.json"), &json::to_string(&summary))
+    write_atomic(&out.join("summary.json"), json::to_string(&summary))
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", out.join("summary.json").display())))?;
     if let Some(msg) = stopped {
         return Err(Failure::run(format!("{msg} (outputs up to the last good step are in {})", out.display())));

@@ -126,17 +126,17 @@ impl Viewer {
         Ok(())
     }
 
-    /// Logs the particles, the bodies and the health and energy series of the current state.
-    pub fn frame(&self, sim: &mut Simulation) -> Result<(), String> {
+    /// Logs the particles (`rows`, the current state), the bodies and the health and energy
+    /// series.
+    pub fn frame(&self, sim: &Simulation, rows: &[ParticleRow]) -> Result<(), String> {
         let t = sim.time();
         self.rec.set_time_sequence("step", sim.steps() as i64);
         self.rec.set_duration_secs("sim_time", t);
         let params = sim.params();
         let stats = sim.stats();
-        let rows = sim.particle_rows();
         let mut groups: Vec<PointGroup> = Vec::new();
         let (mut kinetic, mut potential) = (0.0, 0.0);
-        for r in &rows {
+        for r in rows {
             if r.role == Role::Fluid {
                 let m = params.rho0 * params.spacing(r.level).powi(2);
                 kinetic += 0.5 * m * r.velocity.length_squared();

@@ -2,21 +2,9 @@
 //! collection that lists them with their simulated times. ASCII, so that any VTK reader and a
 //! text editor can open them. Every file is written to a temporary name and renamed.
 
-use mrmps_engine::components::Role;
 use mrmps_engine::sim::ParticleRow;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Role codes in the `role` point field.
-pub fn role_code(r: Role) -> i32 {
-    match r {
-        Role::Fluid => 0,
-        Role::Wall => 1,
-        Role::Ghost => 2,
-        Role::MovingWall => 3,
-        Role::MovingGhost => 4,
-    }
-}
 
 /// The frames written so far and where.
 pub struct VtkWriter {
@@ -39,7 +27,7 @@ impl VtkWriter {
         if self.frames.last().is_some_and(|(_, f)| *f == name) {
             return Ok(());
         }
-        crate::run::write_atomic(&self.dir.join(&name), &polydata(rows, n0))?;
+        crate::run::write_atomic(&self.dir.join(&name), polydata(rows, n0))?;
         self.frames.push((t, name));
         let mut pvd =
             String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n");
@@ -53,7 +41,8 @@ impl VtkWriter {
 
 /// One frame as VTK XML PolyData: points (z = 0), one vertex cell each, and the point fields
 /// `velocity` (m/s, 3 components), `pressure` (Pa), `number_density` (`n / n0`), `level`,
-/// `role` ([`role_code`]) and `free_surface` (0/1).
+/// `role` (`Role::code`: 0 fluid, 1 wall, 2 ghost, 3 moving wall, 4 moving ghost) and
+/// `free_surface` (0/1).
 pub fn polydata(rows: &[ParticleRow], n0: f64) -> String {
     let n = rows.len();
     let mut s = String::with_capacity(n * 160);
@@ -89,7 +78,7 @@ pub fn polydata(rows: &[ParticleRow], n0: f64) -> String {
     scalar(&mut s, "Float64", "pressure", &mut rows.iter().map(|r| r.pressure.to_string()));
     scalar(&mut s, "Float64", "number_density", &mut rows.iter().map(|r| (r.number_density / n0).to_string()));
     scalar(&mut s, "Int32", "level", &mut rows.iter().map(|r| r.level.to_string()));
-    scalar(&mut s, "Int32", "role", &mut rows.iter().map(|r| role_code(r.role).to_string()));
+    scalar(&mut s, "Int32", "role", &mut rows.iter().map(|r| r.role.code().to_string()));
     scalar(&mut s, "UInt8", "free_surface", &mut rows.iter().map(|r| u8::from(r.free_surface).to_string()));
     s.push_str("        </DataArray>\n      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
     s

@@ -166,9 +166,14 @@ pub struct RoleCounts {
 impl RoleCounts {
     /// Counts the roles of `particles`.
     pub fn of(particles: &[ParticleBundle]) -> Self {
+        Self::of_roles(particles.iter().map(|p| p.role))
+    }
+
+    /// Counts `roles`.
+    pub fn of_roles(roles: impl IntoIterator<Item = Role>) -> Self {
         let mut c = Self::default();
-        for p in particles {
-            match p.role {
+        for role in roles {
+            match role {
                 Role::Fluid => c.fluid += 1,
                 Role::Wall | Role::MovingWall => c.wall += 1,
                 Role::Ghost | Role::MovingGhost => c.ghost += 1,

@@ -25,10 +25,6 @@ use glam::DVec2;
 const MAGIC: &[u8; 8] = b"MRMPSCK1";
 const VERSION: u32 = 1;
 
-fn role_code(r: Role) -> u8 {
-    Role::ALL.iter().position(|x| *x == r).unwrap() as u8
-}
-
 struct Reader<'a> {
     bytes: &'a [u8],
     at: usize,
@@ -80,7 +76,7 @@ impl Simulation {
             for v in [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure, r.number_density] {
                 out.extend_from_slice(&v.to_le_bytes());
             }
-            out.extend_from_slice(&[u8::from(r.free_surface), r.level, role_code(r.role)]);
+            out.extend_from_slice(&[u8::from(r.free_surface), r.level, r.role.code()]);
         }
         out
     }
@@ -129,7 +125,7 @@ impl Simulation {
         let world = sim.world_mut();
         let mut q = world.query::<(&mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface, &Level, &Role)>();
         for ((mut x, mut u, mut p, mut nd, mut f, l, ro), (v, fs, level, role)) in q.iter_mut(world).zip(state) {
-            if l.0 != level || role_code(*ro) != role {
+            if l.0 != level || ro.code() != role {
                 return Err("checkpoint does not match its scene (particle levels or roles differ)".into());
             }
             x.0 = DVec2::new(v[0], v[1]);

@@ -52,6 +52,18 @@ impl Role {
     /// All roles, in the order counts are reported.
     pub const ALL: [Role; 5] = [Role::Fluid, Role::Wall, Role::Ghost, Role::MovingWall, Role::MovingGhost];
 
+    /// The role's number in files (checkpoints, VTK's `role` field): its place in [`Role::ALL`],
+    /// 0 fluid, 1 wall, 2 ghost, 3 moving wall, 4 moving ghost.
+    pub fn code(self) -> u8 {
+        match self {
+            Role::Fluid => 0,
+            Role::Wall => 1,
+            Role::Ghost => 2,
+            Role::MovingWall => 3,
+            Role::MovingGhost => 4,
+        }
+    }
+
     /// Whether the particle has a pressure (fluid and first wall layer).
     #[inline]
     pub fn has_pressure(self) -> bool {

@@ -50,7 +50,8 @@ impl Simulation {
     pub fn new(scene: &Scene, threads: usize) -> Result<Self, String> {
         let particles = build::fixed_particles(scene);
         let bodies = build::body_particles(scene);
-        let counts = RoleCounts::of(&build::particles(scene));
+        // Counted from what is spawned, without building the particles a second time.
+        let counts = RoleCounts::of_roles(particles.iter().map(|p| p.role).chain(bodies.iter().map(|(p, _)| p.role)));
         let params = MpsParams::from_scene(scene);
         let domain = build::domain(scene);
         let mut world = World::new();

@@ -263,39 +263,45 @@ pub fn number_density_mr(
             // `Blended` looks one spacing further and blends the two routes over that band.
             let blend = if p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
             let finest_to_search = if p.coarse_split == CoarseSplit::Always { 0 } else { li };
+            // Split radius towards level lj, and the squared distance to its nearest particle
+            // among those within `reach` (exact beyond the split radius; nearer than it, only
+            // known to be nearer: fully split whatever the exact distance).
+            let split_radius = |lj: usize| {
+                let sj = p.spacing(lj as u8);
+                (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2)
+            };
+            let nearest2 = |lj: usize, reach: f64, split_r: f64| {
+                let cells = ((reach + margin) / grid.levels[lj].cell).ceil() as u32;
+                grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r)
+            };
             let mut lf = finest_to_search;
             let mut lambda = if lf < li { 1.0 } else { 0.0 };
-            'finer: for lj in 0..finest_to_search {
-                let sj = p.spacing(lj as u8);
-                let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
+            for lj in 0..finest_to_search {
+                let split_r = split_radius(lj);
                 let reach_r = split_r + blend;
-                let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
-                // Nearer than split_r is fully split whatever the exact distance.
-                let nearest2 = grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r);
-                if nearest2 < reach_r * reach_r {
+                let d2 = nearest2(lj, reach_r, split_r);
+                if d2 < reach_r * reach_r {
                     lf = lj;
                     // Smoothstep from 1 at the split radius to 0 one spacing beyond it.
-                    let x = if blend > 0.0 { ((nearest2.sqrt() - split_r) / blend).clamp(0.0, 1.0) } else { 0.0 };
+                    let x = if blend > 0.0 { ((d2.sqrt() - split_r) / blend).clamp(0.0, 1.0) } else { 0.0 };
                     lambda = 1.0 - x * x * (3.0 - 2.0 * x);
-                    break 'finer;
+                    break;
                 }
             }
             // What the rest of a blended particle is evaluated at: its own scale, unless a
             // coarser level than lf but finer than its own is within its split radius (three or
             // more levels): then that level's split route, so that those neighbours are never
             // left out (the unsplit route sees only its own level and coarser ones).
-            let mut base = li;
-            if lambda < 1.0 {
-                for lj in lf + 1..li {
-                    let sj = p.spacing(lj as u8);
-                    let split_r = (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2);
-                    let cells = ((split_r + margin) / grid.levels[lj].cell).ceil() as u32;
-                    if grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r) < split_r * split_r {
-                        base = lj;
-                        break;
-                    }
-                }
-            }
+            let base = if lambda < 1.0 {
+                (lf + 1..li)
+                    .find(|&lj| {
+                        let split_r = split_radius(lj);
+                        nearest2(lj, split_r, split_r) < split_r * split_r
+                    })
+                    .unwrap_or(li)
+            } else {
+                li
+            };
             scale_out[k] = lf as u8;
             weight_out[k] = lambda;
             base_out[k] = base as u8;
