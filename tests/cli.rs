@@ -283,4 +283,19 @@ fn a_run_that_blows_up_stops_naming_the_step_and_keeps_its_outputs() {
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"status\": \"stopped\""), "{summary}");
     assert!(std::fs::read_to_string(out.join("bottom_pressure.csv")).unwrap().starts_with("t_s,p_pa\n"));
+    // Issue 6: the checkpoint holds the last good step (rebuilt from a snapshot), so that a
+    // resumed run fails at the same step with the same message, and the failed step's
+    // particles are kept for the diagnosis.
+    let message = String::from_utf8_lossy(&o.stderr).to_string();
+    let at = message.find("run stopped at step").unwrap();
+    let stop = message[at..].split(" (").next().unwrap().to_string();
+    assert!(out.join("failed_step_particles.csv").exists());
+    let again = dir.join("again");
+    let r = mrmps(&["resume", out.join("checkpoint.mrmps").to_str().unwrap(), "--out", again.to_str().unwrap(), "--until", "0.002"]);
+    rejected(&r, 1, &[&stop]);
+    assert_eq!(
+        std::fs::read(out.join("final_particles.csv")).unwrap(),
+        std::fs::read(again.join("final_particles.csv")).unwrap(),
+        "the resumed run's last good step differs from the first run's"
+    );
 }

@@ -312,11 +312,22 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     let mut progress = Progress::new(particles, until);
     let start = Instant::now();
     let mut stopped = None;
+    // The run as the failed step left it, after a stop (its figures go into the summary).
+    let mut failed = None;
+    // A copy of the state in memory, every SNAPSHOT_STEPS steps: a run that stops is stepped
+    // forward from it to its last good step, which is saved as the checkpoint.
+    let mut snapshot = sim.checkpoint(scene_text);
     // Stop at the first step that reaches `until` (within round-off).
     while sim.time() < until - 1e-12 {
         if let Err(b) = sim.step() {
             stopped = Some(b.to_string());
+            let good = last_good_step(&mut sim, &snapshot, b.step.saturating_sub(1), out, n0)?;
+            failed = Some(std::mem::replace(&mut sim, good));
+            write_atomic(&checkpoint_path, sim.checkpoint(scene_text)).map_err(ck_fail)?;
             break;
+        }
+        if sim.steps().is_multiple_of(SNAPSHOT_STEPS) {
+            snapshot = sim.checkpoint(scene_text);
         }
         let samples = probes.write(&mut sim)?;
         if let Some(v) = &view {
@@ -346,8 +357,8 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     progress.finish();
     let samples = probes.write(&mut sim)?;
     probes.close()?;
-    // The final state (the last good one after a stop: the step that failed is not written
-    // back further than it got).
+    // The final state (after a stop, the last good step's; the failed one is in
+    // failed_step_particles.csv).
     let rows = sim.particle_rows();
     write_atomic(&out.join("final_particles.csv"), particles_csv(&rows, n0))
         .map_err(|e| Failure::run(format!("cannot write final_particles.csv: {e}")))?;
@@ -368,12 +379,13 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
             fs::rename(partial(p), p).map_err(|e| Failure::run(format!("cannot write {}: {e}", p.display())))?;
         }
     }
-    let rate = particles as f64 * sim.steps() as f64 / wall.max(1e-9);
-    let summary = summary_json(&scene, &sim, wall, rate, stopped.as_deref());
+    let last = failed.as_ref().unwrap_or(&sim);
+    let rate = particles as f64 * last.steps() as f64 / wall.max(1e-9);
+    let summary = summary_json(&scene, last, wall, rate, stopped.as_deref());
     write_atomic(&out.join("summary.json"), json::to_string(&summary))
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", out.join("summary.json").display())))?;
     if let Some(msg) = stopped {
-        return Err(Failure::run(format!("{msg} (outputs up to the last good step are in {})", out.display())));
+        return Err(Failure::run(format!("{msg} (outputs and a checkpoint of the last good step, {}, are in {})", sim.steps(), out.display())));
     }
     println!(
         "{}: {} particles ({} fluid), {} steps to t = {:.4} s in {:.1} s: {:.2} M particle-steps/s on {} threads -> {}",
@@ -388,6 +400,19 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         out.display()
     );
     Ok(())
+}
+
+/// Steps between the in-memory snapshots of [`drive`]: a snapshot is one copy of the state
+/// (less than a step costs); rebuilding the last good step replays at most this many steps.
+const SNAPSHOT_STEPS: u64 = 200;
+
+/// After a step that failed the health checks: writes that step's particles to
+/// `failed_step_particles.csv` (for the diagnosis) and returns the run as it was at `good`,
+/// the step before, rebuilt from `snapshot`.
+fn last_good_step(failed: &mut Simulation, snapshot: &[u8], good: u64, out: &Path, n0: f64) -> Result<Simulation, Failure> {
+    write_atomic(&out.join("failed_step_particles.csv"), particles_csv(&failed.particle_rows(), n0))
+        .map_err(|e| Failure::run(format!("cannot write failed_step_particles.csv: {e}")))?;
+    Simulation::replay(snapshot, failed.threads(), good).map_err(|e| Failure::run(format!("cannot rebuild the last good step {good}: {e}")))
 }
 
 /// The particles as CSV: `x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role`, in the

@@ -144,6 +144,23 @@ impl Simulation {
         }
         Ok((scene, text, sim))
     }
+
+    /// The state at step `step` rebuilt from an earlier checkpoint by stepping it forward (the
+    /// stepping is deterministic, so this is bit for bit the state the run had then). Used to
+    /// save the last good step of a run that stopped, from a snapshot kept in memory. The probe
+    /// samples of the replayed steps are dropped: the run had taken them already.
+    pub fn replay(bytes: &[u8], threads: usize, step: u64) -> Result<Simulation, String> {
+        let (_, _, mut sim) = Simulation::resume(bytes, threads)?;
+        if sim.steps() > step {
+            return Err(format!("the snapshot is at step {}, after step {step}", sim.steps()));
+        }
+        while sim.steps() < step {
+            sim.step().map_err(|b| format!("replay stopped before step {step}: {b}"))?;
+        }
+        sim.drain_probe_samples();
+        sim.drain_profiles();
+        Ok(sim)
+    }
 }
 
 #[cfg(test)]
@@ -160,5 +177,20 @@ mod tests {
         longer.push(0);
         assert!(Simulation::resume(&longer, 1).err().unwrap().contains("trailing"));
         assert!(Simulation::resume(&bytes, 1).is_ok());
+    }
+
+    #[test]
+    fn a_replay_reaches_the_state_of_the_run_bit_for_bit() {
+        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
+        let mut run = Simulation::new(&scene, 2).unwrap();
+        run.step().unwrap();
+        let snapshot = run.checkpoint(crate::scene::tests_support::SMALL);
+        for _ in 0..4 {
+            run.step().unwrap();
+        }
+        let mut replayed = Simulation::replay(&snapshot, 1, 5).unwrap();
+        assert_eq!(replayed.steps(), 5);
+        assert_eq!(replayed.checkpoint(""), run.checkpoint(""));
+        assert!(Simulation::replay(&snapshot, 1, 0).err().unwrap().contains("after step 0"));
     }
 }
