@@ -3,6 +3,7 @@
 use crate::components::Role;
 use crate::neighbours::ParticleTable;
 use crate::params::{Domain, MpsParams, SimClock};
+use crate::systems::rigid_motion::RigidBodies;
 use bevy_ecs::prelude::*;
 use std::fmt;
 
@@ -78,15 +79,24 @@ pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
 pub const CRUSHED_N_RATIO: f64 = 1.5;
 
 /// Stops the run on a non-finite value, a fluid particle outside the domain or more than one
-/// spacing past a wall's inner face (through the wall), faster than the sound speed, or with
+/// spacing past a wall's inner face (through the wall) or a body's face (inside the body, where
+/// it is now), faster than the sound speed, or with
 /// `n / n0` above [`CRUSHED_N_RATIO`]. Reports the lowest slot at fault so that the message is
 /// the same on any thread count.
-pub fn check_health(table: Res<ParticleTable>, params: Res<MpsParams>, domain: Res<Domain>, clock: Res<SimClock>, mut health: ResMut<Health>) {
+pub fn check_health(
+    table: Res<ParticleTable>,
+    params: Res<MpsParams>,
+    domain: Res<Domain>,
+    bodies: Res<RigidBodies>,
+    clock: Res<SimClock>,
+    mut health: ResMut<Health>,
+) {
     if health.0.is_some() {
         return;
     }
     let c2 = params.sound_speed * params.sound_speed;
     let crushed = CRUSHED_N_RATIO * params.n0;
+    let shift = bodies.displacements(clock.time);
     let bad = (0..table.len()).find(|&i| {
         table.role[i] == Role::Fluid
             && !(table.pos[i].is_finite()
@@ -94,6 +104,7 @@ pub fn check_health(table: Res<ParticleTable>, params: Res<MpsParams>, domain: R
                 && table.p[i].is_finite()
                 && domain.contains(table.pos[i])
                 && domain.through_wall(table.pos[i]).is_none()
+                && bodies.inside(table.pos[i], &shift, domain.wall_tolerance).is_none()
                 && table.vel[i].length_squared() <= c2
                 && table.n[i] <= crushed)
     });
@@ -115,6 +126,8 @@ pub fn check_health(table: Res<ParticleTable>, params: Res<MpsParams>, domain: R
             )
         } else if let Some(wall) = domain.through_wall(x) {
             ("position", format!("({:.4}, {:.4}) m is through the {wall} (more than one spacing past its inner face)", x.x, x.y))
+        } else if let Some(body) = bodies.inside(x, &shift, domain.wall_tolerance) {
+            ("position", format!("({:.4}, {:.4}) m is inside the body {body:?} (more than one spacing past its faces)", x.x, x.y))
         } else if u.length_squared() > c2 {
             ("velocity", format!("{:.3} m/s exceeds the sound speed {} m/s", u.length(), params.sound_speed))
         } else {
@@ -146,5 +159,24 @@ mod tests {
         assert_eq!(b.field, "position");
         let msg = b.to_string();
         assert!(msg.contains("step 2") && msg.contains("not finite"), "{msg}");
+    }
+
+    #[test]
+    fn a_fluid_particle_inside_a_body_stops_the_run_naming_the_body() {
+        let text = SMALL.replace(
+            "probes: [",
+            r#"bodies: [(name: "block", vertices_m: [(0.14, 0.0), (0.18, 0.0), (0.18, 0.04), (0.14, 0.04)], motion: Fixed)], probes: ["#,
+        );
+        let scene = Scene::from_ron(&text).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let w = sim.world_mut();
+        let mut q = w.query::<(bevy_ecs::entity::Entity, &Role, &mut crate::components::Position)>();
+        let (e, _, mut x) = q.iter_mut(w).find(|(_, r, _)| **r == Role::Fluid).unwrap();
+        x.0 = glam::DVec2::new(0.16, 0.02);
+        let id = e.index_u32();
+        let b = sim.step().unwrap_err();
+        assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
+        assert!(b.to_string().contains("inside the body \"block\""), "{b}");
     }
 }

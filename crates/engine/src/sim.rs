@@ -57,7 +57,7 @@ impl Simulation {
         let mut world = World::new();
         world.spawn_batch(particles);
         world.spawn_batch(bodies);
-        world.insert_resource(RigidBodies { bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect() });
+        world.insert_resource(RigidBodies::of(scene));
         world.insert_resource(params);
         world.insert_resource(domain);
         world.insert_resource(CellGrid::for_domain(&domain, &params.kernel_radii()));

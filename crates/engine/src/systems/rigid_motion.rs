@@ -8,7 +8,7 @@
 
 use crate::components::{Position, Velocity};
 use crate::params::SimClock;
-use crate::scene::{LandslideMotion, Motion};
+use crate::scene::{ConvexPolygon, LandslideMotion, Motion, Scene};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -90,6 +90,32 @@ pub struct BodyMember {
 pub struct RigidBodies {
     /// In scene order.
     pub bodies: Vec<(String, Motion)>,
+    /// Each body's outline at rest (the scene's vertices), for the health guard.
+    pub shapes: Vec<ConvexPolygon>,
+}
+
+impl RigidBodies {
+    /// The scene's bodies (a validated scene: its outlines are convex).
+    pub fn of(scene: &Scene) -> Self {
+        Self {
+            bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect(),
+            shapes: scene.bodies.iter().map(|b| ConvexPolygon::new(&b.vertices_m).expect("validated scene")).collect(),
+        }
+    }
+
+    /// Each body's displacement at time `t`, m.
+    pub fn displacements(&self, t: f64) -> Vec<DVec2> {
+        self.bodies.iter().map(|(_, m)| m.kinematics().displacement(t)).collect()
+    }
+
+    /// The first body (its name) that `p` lies more than `tol` inside, the bodies displaced by
+    /// `shift` (from [`Self::displacements`]).
+    pub fn inside(&self, p: DVec2, shift: &[DVec2], tol: f64) -> Option<&str> {
+        self.bodies.iter().zip(&self.shapes).zip(shift).find_map(|(((name, _), shape), d)| {
+            let q = p - *d;
+            (shape.depth_inside(q.x, q.y) > tol).then_some(name.as_str())
+        })
+    }
 }
 
 /// Moves every body particle to its place at the end of the step (`t + dt`; the clock
@@ -144,5 +170,19 @@ mod tests {
         // Horizontal speed equals the vertical one on a 45 degree slope.
         let v = m.velocity(0.2);
         assert!((v.x - v.y).abs() < 1e-15 && v.y < 0.0);
+    }
+
+    #[test]
+    fn a_point_is_inside_a_moving_body_where_the_body_is_now() {
+        let slide = paper_slide();
+        let bodies = RigidBodies {
+            bodies: vec![("slide".into(), Motion::Landslide(slide))],
+            shapes: vec![ConvexPolygon::new(&[(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]).unwrap()],
+        };
+        let p = DVec2::new(0.1, 0.1);
+        assert_eq!(bodies.inside(p, &bodies.displacements(0.0), 0.05), Some("slide"));
+        // At 0.97 s the slide has stopped 0.5 m down and to the left: p is outside it.
+        assert_eq!(bodies.inside(p, &bodies.displacements(0.97), 0.05), None);
+        assert_eq!(bodies.inside(p + DVec2::new(-0.5, -0.5), &bodies.displacements(0.97), 0.05), Some("slide"));
     }
 }
