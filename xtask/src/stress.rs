@@ -14,14 +14,17 @@
 //!   guards on;
 //! - the landslide to 2.5 s: completes and the slide ends at rest with its tip on the toe.
 //!
-//! A sound speed too low for stability, or a Courant number above 1, is rejected by `check`
-//! (unit tests in `scene.rs`); it is not a run. `--only TEXT` runs the cases whose name
+//! - the Courant limit: the dam break at the largest Courant number `check` accepts
+//!   (`scene::MAX_COURANT`, 0.7) completes 0.3 s, and a larger one is refused naming the field.
+//!
+//! A sound speed too low for stability is rejected by `check` (unit tests in `scene.rs`); it is
+//! not a run. `--only TEXT` runs the cases whose name
 //! contains TEXT.
 
 use mrmps_engine::Simulation;
 use mrmps_engine::build;
 use mrmps_engine::components::Role;
-use mrmps_engine::scene::{Motion, Scene};
+use mrmps_engine::scene::{MAX_COURANT, Motion, Scene};
 use mrmps_engine::validation;
 
 /// Runs `scene` to `until` with every guard on; returns (particles, steps, wall s, error, the
@@ -133,6 +136,27 @@ pub fn run(args: &[String]) -> Result<(), String> {
             format!(
                 "{n} particles, {steps} steps, {wall:.0} s, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}",
                 err.map_or(String::new(), |e| format!(": {e}"))
+            ),
+        );
+    }
+    // The Courant limit: the paper dam break at the largest accepted Courant number completes
+    // 0.3 s (past the impact on the far wall), and `check` refuses a larger one, naming it.
+    if wanted("Courant number at the limit") {
+        let mut at = load("dam_break.ron")?;
+        at.numerics.courant = MAX_COURANT;
+        let (n, steps, wall, err, _) = complete(&at, 0.3);
+        let mut above = at.clone();
+        above.numerics.courant = MAX_COURANT + 0.05;
+        let refused = above.validate().err().map(|e| e.to_string());
+        let ok = err.is_none() && refused.as_ref().is_some_and(|e| e.contains("numerics.courant"));
+        report(
+            &format!("Courant number at the limit ({MAX_COURANT}), dam break to 0.3 s"),
+            ok,
+            format!(
+                "{n} particles, {steps} steps, {wall:.0} s{}; Cr = {:.2} refused: {}",
+                err.map_or(String::new(), |e| format!(": {e}")),
+                MAX_COURANT + 0.05,
+                refused.unwrap_or_else(|| "NOT refused".into())
             ),
         );
     }

@@ -38,6 +38,13 @@ pub struct Scene {
     pub bodies: Vec<Body>,
 }
 
+/// The largest Courant number a scene may ask for (`dt = Cr l0 / c`). Measured 2026-12-14 on
+/// the shipped scenes: the dam break (to 0.3 s) and the still water (2 s) complete at 0.6 and
+/// 0.7; at 0.8 the dam break stops at 0.27 s (a particle faster than sound), at 0.9 both stop
+/// (0.22 s and 0.59 s), at 1.0 within 0.004 s and 0.07 s. `cargo xtask stress` runs the dam
+/// break at this limit.
+pub const MAX_COURANT: f64 = 0.7;
+
 /// Numerical parameters (paper sec. 2 and METHOD.md sec. 1).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -497,8 +504,11 @@ impl Scene {
         if !(n.free_surface_beta > 0.0 && n.free_surface_beta <= 1.0) {
             return Err(SceneError::field("numerics.free_surface_beta", format!("must be in (0, 1] (got {})", n.free_surface_beta)));
         }
-        if !(n.courant > 0.0 && n.courant <= 1.0) {
-            return Err(SceneError::field("numerics.courant", format!("must be in (0, 1] (got {})", n.courant)));
+        if !(n.courant > 0.0 && n.courant <= MAX_COURANT) {
+            return Err(SceneError::field(
+                "numerics.courant",
+                format!("must be in (0, {MAX_COURANT}] (got {}): above {MAX_COURANT} the explicit step is unstable", n.courant),
+            ));
         }
         finite_pos("numerics.sound_speed_m_s", n.sound_speed_m_s)?;
         finite_pos("numerics.density_kg_m3", n.density_kg_m3)?;
@@ -996,6 +1006,7 @@ mod tests {
         invalid("free_surface_beta: 0.99", "free_surface_beta: 0.0", "numerics.free_surface_beta");
         invalid("courant: 0.5", "courant: 0.0", "numerics.courant");
         invalid("courant: 0.5", "courant: 1.01", "numerics.courant");
+        invalid("courant: 0.5", "courant: 0.75", "numerics.courant");
         invalid("max_m: (0.1, 0.1)", "max_m: (0.3, 0.1)", "outside the tank");
         invalid("max_m: (0.1, 0.1)", "max_m: (0.105, 0.1)", "not on the lattice");
         invalid("width_m: 0.2", "width_m: 0.2055", "tank.width_m");
