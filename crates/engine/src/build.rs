@@ -35,7 +35,8 @@ fn excluded(scene: &Scene, bodies: &[ConvexPolygon], x: f64, y: f64) -> bool {
     scene.tank.slope.is_some_and(|s| s.depth_below(x, y) > 0.0) || bodies.iter().any(|b| b.depth_inside(x, y) > 0.0)
 }
 
-fn polygons(scene: &Scene) -> Vec<ConvexPolygon> {
+/// The bodies' outlines at rest, in scene order (a validated scene: they are convex).
+pub(crate) fn polygons(scene: &Scene) -> Vec<ConvexPolygon> {
     scene.bodies.iter().map(|b| ConvexPolygon::new(&b.vertices_m).expect("validated scene")).collect()
 }
 

@@ -97,10 +97,7 @@ pub struct RigidBodies {
 impl RigidBodies {
     /// The scene's bodies (a validated scene: its outlines are convex).
     pub fn of(scene: &Scene) -> Self {
-        Self {
-            bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect(),
-            shapes: scene.bodies.iter().map(|b| ConvexPolygon::new(&b.vertices_m).expect("validated scene")).collect(),
-        }
+        Self { bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect(), shapes: crate::build::polygons(scene) }
     }
 
     /// Each body's displacement at time `t`, m.
