@@ -1,9 +1,47 @@
 //! PNG charts of the xtask reports (plotters, bitmap backend; text in the DejaVu Sans font of
 //! `assets/fonts`, registered at run time so that no system font library is needed).
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
+
+/// The series colours (matplotlib's "tab10" order).
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// The charts' coordinate system: f64 on both axes.
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the legend (white box, black border) at `position` in `font_size` points and writes
+/// the file.
+fn legend_and_write<'a, 'b: 'a>(
+    mut chart: Chart<'a, 'b>,
+    root: &DrawingArea<BitMapBackend<'b>, Shift>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+    path: &Path,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_size))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}
 
 /// Registers the bundled font as plotters' "sans-serif".
 fn register_font() -> Result<(), String> {
@@ -36,7 +74,7 @@ pub fn grouped_bars(path: &Path, title: &str, y_label: &str, groups: &[String], 
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(err)?;
-    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44)];
+    let colours = &PALETTE[..3];
     let width = 0.8 / series.len() as f64;
     for (s, (name, values)) in series.iter().enumerate() {
         let colour = colours[s % colours.len()];
@@ -57,16 +95,7 @@ pub fn grouped_bars(path: &Path, title: &str, y_label: &str, groups: &[String], 
             root.draw(&Text::new(line.to_string(), (px, py + 8 + 20 * k as i32), style)).map_err(err)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    legend_and_write(chart, &root, SeriesLabelPosition::UpperLeft, 16, path)
 }
 
 /// A scatter chart with one labelled marker per point: `(label, x, y)`.
@@ -85,16 +114,7 @@ pub fn labelled_scatter(path: &Path, title: &str, x_label: &str, y_label: &str, 
         .build_cartesian_2d(0.0..x_max.max(1e-9), 0.0..y_max.max(1e-9))
         .map_err(err)?;
     chart.configure_mesh().light_line_style(WHITE).x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 16)).draw().map_err(err)?;
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-    ];
+    let colours = &PALETTE;
     for (k, (label, x, y)) in points.iter().enumerate() {
         let c = colours[k % colours.len()];
         chart
@@ -104,16 +124,7 @@ pub fn labelled_scatter(path: &Path, title: &str, x_label: &str, y_label: &str, 
             .legend(move |(a, b)| Circle::new((a + 7, b), 6, c.filled()));
         chart.draw_series(std::iter::once(Text::new(label.clone(), (*x, *y), ("sans-serif", 14).into_font()))).map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    legend_and_write(chart, &root, SeriesLabelPosition::LowerRight, 15, path)
 }
 
 /// Lines `(label, points)` and marker-only data sets `(label, points)` on one chart.
@@ -139,7 +150,7 @@ pub fn lines_and_markers(
         .build_cartesian_2d(0.0..x_max * 1.05, 0.0..y_max * 1.1)
         .map_err(err)?;
     chart.configure_mesh().light_line_style(WHITE).x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 16)).draw().map_err(err)?;
-    let colours = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189)];
+    let colours = &PALETTE[..5];
     for (k, (label, pts)) in lines.iter().enumerate() {
         let c = colours[k % colours.len()];
         chart
@@ -164,14 +175,5 @@ pub fn lines_and_markers(
                 .legend(move |(a, b)| TriangleMarker::new((a + 8, b), 6, c.filled()));
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    legend_and_write(chart, &root, SeriesLabelPosition::UpperLeft, 15, path)
 }
