@@ -17,13 +17,11 @@ fn still_water_holds_hydrostatic_pressure_and_level() {
     still_water("still_water.ron");
 }
 
-/// Issue 3 (open): measured on 2026-12-14 the multi-resolution still water holds 2 s with no
-/// particle out of the tank, but the probe reads +3.91 % (bound 3 %) and the surface moves
-/// 1.10 spacings (bound 1): the coarse rows slide sideways while the water settles and the
-/// gradient's vertical gain falls to 0.94 (docs/method-choices.md). Run it with
-/// `cargo test --release --test still_water -- --ignored`.
+/// Issue 3: the same bounds with a coarse bottom layer (`scenes/still_water_mr.ron`). It holds
+/// them with the coarse levels' gradient correction (the default, `GradientCorrection::Coarse`):
+/// without it the coarse rows slide sideways while the water settles, the gradient's vertical
+/// gain falls to 0.94 and the probe reads +3.9 % (docs/method-choices.md).
 #[test]
-#[ignore = "issue 3: probe +3.91 % (bound 3 %), surface 1.10 l0 (bound 1 l0)"]
 fn still_water_with_a_coarse_bottom_layer_holds_the_same_bounds() {
     still_water("still_water_mr.ron");
 }

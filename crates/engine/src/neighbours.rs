@@ -58,6 +58,15 @@ pub struct ParticleTable {
     /// within its split radius while the finest one is only in the blend band (three or more
     /// levels). Empty otherwise.
     pub blend_base: Vec<u8>,
+    /// Multi-resolution scenes: with `GradientCorrection::Coarse`, the gain of the slot's
+    /// gradient on a linear field without the `d/n0` prefactor, `sum r (x) r w / r^2` over its
+    /// pressured (non-ghost) pair terms and its self pairs, as (xx, xy, yy); zero without.
+    /// Empty in single-resolution scenes.
+    pub gradient_gain: Vec<glam::DVec3>,
+    /// Multi-resolution scenes with `GradientCorrection::Coarse`: the matrix that multiplies the
+    /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).
+    /// Empty otherwise.
+    pub gradient_correction: Vec<glam::DMat2>,
     /// Grid cell the slot was binned in.
     pub cell: Vec<u32>,
     /// Position at binning, m (for the skin check).
@@ -412,8 +421,14 @@ pub struct PairBlock {
     /// gradient's pair term is `(P_j - Phat_i) g` or `(P_i + P_j) g`. Empty otherwise.
     pub g: Vec<DVec2>,
     /// Multi-resolution scenes with hydrostatic fictitious pressures only: the pair's
-    /// hydrostatic term of the gradient, Pa/m (`multi_resolution::PairTerm`). Empty otherwise.
+    /// hydrostatic term of the gradient, Pa/m (`multi_resolution::PairTerm`); with the
+    /// symmetric form and the coarse gradient correction, only the part from the reference's
+    /// fictitious offsets. Empty otherwise.
     pub h: Vec<DVec2>,
+    /// Symmetric form with hydrostatic fictitious pressures and the coarse gradient
+    /// correction: the part of the hydrostatic term from the neighbour's fictitious offsets,
+    /// Pa/m (it takes the neighbour's correction). Empty otherwise.
+    pub hj: Vec<DVec2>,
 }
 
 impl PairBlock {

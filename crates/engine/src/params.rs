@@ -1,7 +1,9 @@
 //! Resources: the method's parameters, the clock and the domain.
 
 use crate::kernel::lattice_constants;
-use crate::scene::{CoarseSplit, Collision, FictitiousPressure, InterfaceForces, MAX_LEVELS, NegativePressure, PressureGradientForm, Scene};
+use crate::scene::{
+    CoarseSplit, Collision, FictitiousPressure, GradientCorrection, InterfaceForces, MAX_LEVELS, NegativePressure, PressureGradientForm, Scene,
+};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -52,6 +54,8 @@ pub struct MpsParams {
     pub interface_forces: InterfaceForces,
     /// When coarse particles are split.
     pub coarse_split: CoarseSplit,
+    /// Correction of the coarse levels' pressure gradient.
+    pub gradient_correction: GradientCorrection,
     /// Number of resolution levels (1: single resolution).
     pub levels: usize,
     /// Spacing of each level over `l0` (entries past `levels` unused).
@@ -81,6 +85,7 @@ impl MpsParams {
             fictitious_pressure: n.fictitious_pressure,
             interface_forces: n.interface_forces,
             coarse_split: n.coarse_split,
+            gradient_correction: n.gradient_correction,
             levels: scene.levels.len() + 1,
             spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
         }

@@ -89,6 +89,28 @@ pub struct Numerics {
     /// When coarse particles are split in multi-resolution scenes (default `Blended`).
     #[serde(default)]
     pub coarse_split: CoarseSplit,
+    /// Correction of the coarse levels' pressure gradient in multi-resolution scenes (default
+    /// `Coarse`).
+    #[serde(default)]
+    pub gradient_correction: GradientCorrection,
+}
+
+/// Whether the pressure gradient of coarse particles is corrected for the arrangement of their
+/// neighbours (multi-resolution scenes; docs/method-choices.md, "Gradient correction on the
+/// coarse levels").
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum GradientCorrection {
+    /// The paper's gradient on every level.
+    Off,
+    /// Fluid particles of the coarser levels, away from the free surface, multiply their side
+    /// of every pair term by the inverse of their gradient's gain matrix
+    /// `B_i = (d/n0) sum r (x) r w / r^2` (over the fictitious pairs, Eq. 16's self pairs
+    /// included), so that the gradient stays exact for a linear field when their lattice
+    /// shears; the finest level is left as it is. The default: without it the coarse rows of
+    /// still water slide towards a staggered arrangement on which the gradient's vertical gain
+    /// is 0.94, and the coarse layer carries its weight with a pressure 4 % too high.
+    #[default]
+    Coarse,
 }
 
 /// The pressure a fictitious particle carries (multi-resolution scenes).

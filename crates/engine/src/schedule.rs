@@ -107,6 +107,8 @@ pub struct Features {
     pub multi_resolution: bool,
     /// Multi-resolution pair forces are balanced between scales.
     pub balanced_interface_forces: bool,
+    /// Multi-resolution scene whose coarse levels correct their pressure gradient.
+    pub coarse_gradient_correction: bool,
     /// The scene has a rigid body that moves.
     pub moving_bodies: bool,
     /// The scene has a free-surface profile probe.
@@ -149,6 +151,11 @@ pub fn step_schedule(features: Features) -> Schedule {
     s.add_systems(free_surface::free_surface_eq8.in_set(MpsStep::FreeSurface));
     s.add_systems(equation_of_state::equation_of_state_eq7.in_set(MpsStep::EquationOfState));
     if features.multi_resolution {
+        if features.coarse_gradient_correction {
+            s.add_systems(
+                multi_resolution::gradient_correction_matrix.in_set(MpsStep::PressureGradient).before(multi_resolution::pressure_gradient_mr),
+            );
+        }
         s.add_systems(multi_resolution::pressure_gradient_mr.in_set(MpsStep::PressureGradient));
     } else {
         s.add_systems(pressure_gradient::pressure_gradient_eq4.in_set(MpsStep::PressureGradient));

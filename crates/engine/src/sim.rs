@@ -5,7 +5,7 @@ use crate::diagnostics::{Blowup, Health, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
-use crate::scene::{InterfaceForces, Probe, Scene};
+use crate::scene::{GradientCorrection, InterfaceForces, Probe, Scene};
 use crate::schedule::{Features, MpsStep, initial_schedule, step_schedule};
 use crate::systems::collision::CollisionScratch;
 use crate::systems::multi_resolution::SelfTerms;
@@ -77,6 +77,7 @@ impl Simulation {
             collision: params.collision.is_some(),
             multi_resolution: params.levels > 1,
             balanced_interface_forces: params.levels > 1 && params.interface_forces == InterfaceForces::Balanced,
+            coarse_gradient_correction: params.levels > 1 && params.gradient_correction == GradientCorrection::Coarse,
             moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
             profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
         };

@@ -27,6 +27,14 @@
 //!   `g_ij = (1/alpha_i^2) sum r_mk w / r_mk^2` is stored with the pair; the self term's
 //!   gradient vanishes by symmetry.
 //!
+//! - **Gradient correction** (`GradientCorrection::Coarse`, not in the paper): the gain of a
+//!   particle's gradient on a linear field, `B_i = (d/n0) sum r_mk (x) r_mk w / r_mk^2` over the
+//!   same fictitious pairs (with Eq. 16's self pairs, so that `B_i = I` on any lattice), is
+//!   accumulated with the pair terms; a coarse fluid particle away from the free surface
+//!   multiplies its side of every pair term by `C_i = B_i^-1` ([`gradient_correction_matrix`]),
+//!   `(P_i C_i + P_j C_j) g_ij` in the symmetric form, so that pair forces stay equal and
+//!   opposite.
+//!
 //! With more than two levels, each pair interacts at the scale `s_f(i)`, so a level meets a
 //! level two steps finer through the splitting to the finer one, as two levels do. Wall and
 //! ghost particles are on the finest level.
@@ -36,9 +44,9 @@ use crate::kernel::weight;
 use crate::neighbours::{BLOCK, CellGrid, PairList, ParticleTable, SKIN};
 use crate::operators::{gradient_prefactor, pressure_offset};
 use crate::params::MpsParams;
-use crate::scene::{CoarseSplit, FictitiousPressure, PressureGradientForm};
+use crate::scene::{CoarseSplit, FictitiousPressure, GradientCorrection, PressureGradientForm};
 use bevy_ecs::prelude::*;
-use glam::DVec2;
+use glam::{DMat2, DVec2, DVec3};
 use rayon::prelude::*;
 use std::f64::consts::FRAC_1_SQRT_2;
 
@@ -64,7 +72,9 @@ pub fn self_number_density(alpha: u32, kernel_ratio: f64) -> f64 {
     sum / (alpha * alpha) as f64
 }
 
-/// One pair's terms: number density `w`, gradient factor `g` (see the module docs) and `h`,
+/// One pair's terms: number density `w`, gradient factor `g` (see the module docs), `b` the
+/// gain tensor `(1/alpha_i^2) sum r_mk (x) r_mk w / r_mk^2` as (xx, xy, yy) (only when asked
+/// for), and `h`,
 /// the pressure-gradient term of the fictitious particles' hydrostatic offsets
 /// `(1/alpha_i^2) sum (ghat . o_k + ghat . o_m) r_mk w / r_mk^2` (`o` the fictitious offsets,
 /// `ghat = rho0 g`), used only with `FictitiousPressure::Hydrostatic`; `hm` the same with
@@ -79,19 +89,30 @@ pub struct PairTerm {
     pub h: DVec2,
     /// Hydrostatic term for the minimum-pressure form, Pa/m.
     pub hm: DVec2,
+    /// Gain tensor (xx, xy, yy), dimensionless.
+    pub b: DVec3,
+}
+
+/// `r (x) g` for `g` parallel to `r`, as (xx, xy, yy).
+#[inline]
+fn outer(r: DVec2, g: DVec2) -> DVec3 {
+    DVec3::new(r.x * g.x, r.x * g.y, r.y * g.y)
 }
 
 /// The terms of one pair: reference at `xi` split into `alpha_i^2` (1: not split) fictitious
 /// particles of spacing `s_f`, neighbour at `xj` split into `alpha_j^2`, kernel radius `re_f`;
 /// `ghat = rho0 g`, Pa/m, for the hydrostatic terms `h` and `hm`, or zero when they are not
-/// wanted (then two hosts split alike take a faster route with the same sums).
+/// wanted (then two hosts split alike take a faster route with the same sums); `gain`: whether
+/// to sum the gain tensor `b`.
 #[inline]
-pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_f: f64, ghat: DVec2) -> PairTerm {
+#[allow(clippy::too_many_arguments)]
+pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_f: f64, ghat: DVec2, gain: bool) -> PairTerm {
     if alpha_i == 1 && alpha_j == 1 {
         let r = xj - xi;
         let r2 = r.length_squared();
         let w = weight(r2.sqrt(), re_f);
-        return PairTerm { w, g: if w > 0.0 { r * (w / r2) } else { DVec2::ZERO }, ..Default::default() };
+        let g = if w > 0.0 { r * (w / r2) } else { DVec2::ZERO };
+        return PairTerm { w, g, b: if gain { outer(r, g) } else { DVec3::ZERO }, ..Default::default() };
     }
     let mut t = PairTerm::default();
     if alpha_i == alpha_j && ghat == DVec2::ZERO {
@@ -107,13 +128,17 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
                 if r2 > 0.0 && r2 < re_f * re_f {
                     let m = ((a - dx.abs()) * (a - dy.abs())) as f64;
                     let w = weight(r2.sqrt(), re_f) * m;
+                    let gr = r * (w / r2);
                     t.w += w;
-                    t.g += r * (w / r2);
+                    t.g += gr;
+                    if gain {
+                        t.b += outer(r, gr);
+                    }
                 }
             }
         }
         let mean = 1.0 / (alpha_i * alpha_i) as f64;
-        return PairTerm { w: t.w * mean, g: t.g * mean, ..Default::default() };
+        return PairTerm { w: t.w * mean, g: t.g * mean, b: t.b * mean, ..Default::default() };
     }
     let hydrostatic = ghat != DVec2::ZERO;
     for ok in fictitious_offsets(alpha_i, s_f) {
@@ -126,6 +151,9 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
                 let gr = r * (w / r2);
                 t.w += w;
                 t.g += gr;
+                if gain {
+                    t.b += outer(r, gr);
+                }
                 if hydrostatic {
                     t.h += gr * (ghat.dot(ok) + ghat.dot(om));
                     t.hm += gr * ghat.dot(om);
@@ -134,7 +162,27 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
         }
     }
     let mean = 1.0 / (alpha_i * alpha_i) as f64;
-    PairTerm { w: t.w * mean, g: t.g * mean, h: t.h * mean, hm: t.hm * mean }
+    PairTerm { w: t.w * mean, g: t.g * mean, h: t.h * mean, hm: t.hm * mean, b: t.b * mean }
+}
+
+/// The self pairs' part of the gain tensor of a host split into `alpha^2` fictitious particles,
+/// `(1/alpha^2) sum_k sum_{m != k} (r_mk (x) r_mk) w / r_mk^2`: by the square's symmetry a
+/// multiple of the identity, returned as its diagonal value. In the symmetric form these pairs
+/// add nothing to the gradient directly (their terms cancel), but the missing own fictitious
+/// neighbours leave `2 P_k sum_m g_mk` on each fictitious particle, which carries this gain.
+pub fn self_gain(alpha: u32, kernel_ratio: f64) -> f64 {
+    let offs: Vec<DVec2> = fictitious_offsets(alpha, 1.0).collect();
+    let mut sum = 0.0;
+    for a in &offs {
+        for b in &offs {
+            let r = *b - *a;
+            let r2 = r.length_squared();
+            if r2 > 0.0 {
+                sum += r.x * r.x / r2 * weight(r2.sqrt(), kernel_ratio);
+            }
+        }
+    }
+    sum / (alpha * alpha) as f64
 }
 
 /// Eq. 16's self terms for every possible split ratio, and the kernel ratio.
@@ -142,12 +190,15 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
 pub struct SelfTerms {
     /// `self_n[alpha]`, for alpha up to 16.
     pub self_n: Vec<f64>,
+    /// `self_b[alpha]`: [`self_gain`], for alpha up to 16.
+    pub self_b: Vec<f64>,
 }
 
 impl SelfTerms {
     /// Self terms for a kernel radius of `kernel_ratio` spacings.
     pub fn new(kernel_ratio: f64) -> Self {
-        Self { self_n: (0..=16).map(|a| if a < 2 { 0.0 } else { self_number_density(a, kernel_ratio) }).collect() }
+        let of = |f: fn(u32, f64) -> f64| (0..=16).map(|a| if a < 2 { 0.0 } else { f(a, kernel_ratio) }).collect();
+        Self { self_n: of(self_number_density), self_b: of(self_gain) }
     }
 }
 
@@ -160,14 +211,19 @@ struct Scan<'a> {
     grid: &'a CellGrid,
     pos: &'a [DVec2],
     binned: &'a [DVec2],
+    role: &'a [Role],
     selfs: &'a SelfTerms,
+    /// Whether to sum the gain tensor.
+    gain: bool,
 }
 
 impl Scan<'_> {
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
-    /// neighbour when `merge`; returns `scale` times its number density (self term included).
-    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>) -> f64 {
+    /// neighbour when `merge`, and `scale` times its gain tensor over pressured neighbours (self
+    /// pairs included) to `gain`; returns `scale` times its number density (self term included).
+    #[allow(clippy::too_many_arguments)]
+    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>, gain: &mut DVec3) -> f64 {
         let (p, pos) = (&self.p, self.pos);
         let (xi, si) = (pos[i], p.spacing(li as u8));
         let s_f = p.spacing(lf as u8);
@@ -184,10 +240,13 @@ impl Scan<'_> {
                 if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
                     return;
                 }
-                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat);
+                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat, self.gain);
                 if t.w > 0.0 {
                     sum += t.w;
-                    let t = PairTerm { w: t.w * scale, g: t.g * scale, h: t.h * scale, hm: t.hm * scale };
+                    if self.gain && !self.role[j].is_ghost() {
+                        *gain += t.b * scale;
+                    }
+                    let t = PairTerm { w: t.w * scale, g: t.g * scale, h: t.h * scale, hm: t.hm * scale, b: DVec3::ZERO };
                     let existing = if merge { out.iter_mut().find(|(k, _)| *k as usize == j) } else { None };
                     match existing {
                         Some((_, e)) => {
@@ -203,6 +262,10 @@ impl Scan<'_> {
         }
         if alpha_i > 1 {
             sum += self.selfs.self_n[alpha_i as usize];
+            if self.gain {
+                let b = self.selfs.self_b[alpha_i as usize] * scale;
+                *gain += DVec3::new(b, 0.0, b);
+            }
         }
         sum * scale
     }
@@ -221,26 +284,33 @@ pub fn number_density_mr(
     let ratio = p.re / p.l0;
     let margin = SKIN * p.re;
     let hydrostatic = p.fictitious_pressure == FictitiousPressure::Hydrostatic;
+    let corrected = p.gradient_correction == GradientCorrection::Coarse;
+    // The symmetric form with the correction keeps the two sides' hydrostatic terms apart.
+    let split_h = corrected && hydrostatic && p.pressure_gradient == PressureGradientForm::Symmetric;
     let t = &mut *table;
     let blocks = t.len().div_ceil(BLOCK);
     pairs.blocks.resize_with(blocks, Default::default);
     t.scale_level.resize(t.len(), 0);
     t.split_weight.resize(t.len(), 0.0);
     t.blend_base.resize(t.len(), 0);
+    t.gradient_gain.resize(t.len(), DVec3::ZERO);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
-    let scan = Scan { p, ratio, margin, ghat: if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO }, grid: &grid, pos, binned, selfs: &selfs };
+    let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
+    let scan = Scan { p, ratio, margin, ghat, grid: &grid, pos, binned, role, selfs: &selfs, gain: corrected };
     let outputs =
         t.n.par_chunks_mut(BLOCK)
+            .zip(t.gradient_gain.par_chunks_mut(BLOCK))
             .zip(t.scale_level.par_chunks_mut(BLOCK))
             .zip(t.split_weight.par_chunks_mut(BLOCK))
             .zip(t.blend_base.par_chunks_mut(BLOCK));
-    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, (((n_out, scale_out), weight_out), base_out)))| {
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((((n_out, gain_out), scale_out), weight_out), base_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.j.clear();
         blk.w.clear();
         blk.g.clear();
         blk.h.clear();
+        blk.hj.clear();
         blk.offsets.push(0);
         let mut local: Vec<(u32, PairTerm)> = Vec::with_capacity(64);
         for (k, n_i) in n_out.iter_mut().enumerate() {
@@ -307,18 +377,23 @@ pub fn number_density_mr(
             base_out[k] = base as u8;
             local.clear();
             let mut n = 0.0;
+            let mut gain = DVec3::ZERO;
             if lambda < 1.0 {
-                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local);
+                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local, &mut gain);
             }
             if lambda > 0.0 {
-                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local);
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local, &mut gain);
             }
             *n_i = n;
+            gain_out[k] = gain;
             for (j, term) in &local {
                 blk.j.push(*j);
                 blk.w.push(term.w);
                 blk.g.push(term.g);
-                if hydrostatic {
+                if split_h {
+                    blk.h.push(term.h - term.hm);
+                    blk.hj.push(term.hm);
+                } else if hydrostatic {
                     blk.h.push(match p.pressure_gradient {
                         PressureGradientForm::Symmetric => term.h,
                         PressureGradientForm::MinimumPressure => term.hm,
@@ -371,12 +446,54 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
     }
 }
 
-/// Pressure gradient of every fluid particle with the multi-resolution pair terms.
+/// Smallest eigenvalue of the gain matrix below which a coarse particle's gradient is left
+/// uncorrected: its neighbourhood is cut (a wall's ghost layers, which take no part in the
+/// gradient, or a free surface nearby), and there the symmetric form's one-sided sum is what
+/// keeps particles off the wall and the surface.
+pub const CORRECTION_FROM: f64 = 0.5;
+/// Smallest eigenvalue from which the correction is applied in full; between the two it is
+/// blended in by a smoothstep, so that a particle's force does not jump as its neighbourhood
+/// fills. Coarse particles inside still water have 0.8-0.96.
+pub const CORRECTION_FULL: f64 = 0.8;
+
+/// The correction matrix of every slot (`GradientCorrection::Coarse`): for a fluid particle
+/// of a coarser level, not on the free surface, `C = I + s (B^-1 - I)` with `B` its gain matrix
+/// (`(d/n0) * ParticleTable::gradient_gain`) and `s` a smoothstep of `B`'s smallest eigenvalue
+/// from [`CORRECTION_FROM`] to [`CORRECTION_FULL`]; the identity elsewhere.
+pub fn gradient_correction_matrix(params: Res<MpsParams>, mut table: ResMut<ParticleTable>) {
+    let scale = gradient_prefactor(params.n0);
+    let t = &mut *table;
+    t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
+    let (role, level, surface, gain) = (&t.role, &t.level, &t.free_surface, &t.gradient_gain);
+    t.gradient_correction.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+        for (k, c) in out.iter_mut().enumerate() {
+            let i = b * BLOCK + k;
+            *c = DMat2::IDENTITY;
+            if role[i] != Role::Fluid || level[i] == 0 || surface[i] {
+                continue;
+            }
+            let g = gain[i] * scale;
+            let (xx, xy, yy) = (g.x, g.y, g.z);
+            let lambda_min = 0.5 * (xx + yy) - (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
+            let x = ((lambda_min - CORRECTION_FROM) / (CORRECTION_FULL - CORRECTION_FROM)).clamp(0.0, 1.0);
+            let s = x * x * (3.0 - 2.0 * x);
+            if s > 0.0 {
+                let inverse = DMat2::from_cols(DVec2::new(xx, xy), DVec2::new(xy, yy)).inverse();
+                *c = DMat2::IDENTITY + (inverse - DMat2::IDENTITY) * s;
+            }
+        }
+    });
+}
+
+/// Pressure gradient of every fluid particle with the multi-resolution pair terms, and with
+/// the coarse levels' correction where it is computed (`C_i` on the reference's side of each
+/// pair term, `C_j` on the neighbour's).
 pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut table: ResMut<ParticleTable>) {
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
     let (p, role) = (&t.p, &t.role);
+    let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, grad) in out.iter_mut().enumerate() {
             let i = blk.first + k;
@@ -389,14 +506,48 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
             let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
             let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
             let mut sum = DVec2::ZERO;
-            for (j, g) in pressured() {
-                sum += *g * (p[*j as usize] - offset);
-            }
-            if !blk.h.is_empty() {
-                for (j, h) in js.iter().zip(&blk.h[a..b]) {
-                    if !role[*j as usize].is_ghost() {
-                        sum += *h;
+            match (corr, form) {
+                (None, _) => {
+                    for (j, g) in pressured() {
+                        sum += *g * (p[*j as usize] - offset);
                     }
+                    if !blk.h.is_empty() {
+                        for (j, h) in js.iter().zip(&blk.h[a..b]) {
+                            if !role[*j as usize].is_ghost() {
+                                sum += *h;
+                            }
+                        }
+                    }
+                }
+                (Some(c), PressureGradientForm::Symmetric) => {
+                    // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two
+                    // sides, each with its particle's correction.
+                    let (mut own, hydrostatic) = (DVec2::ZERO, !blk.h.is_empty());
+                    for e in a..b {
+                        let j = blk.j[e] as usize;
+                        if role[j].is_ghost() {
+                            continue;
+                        }
+                        let g = blk.g[e];
+                        let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
+                        own += g * p[i] + hi;
+                        sum += c[j] * (g * p[j] + hj);
+                    }
+                    sum += c[i] * own;
+                }
+                (Some(c), PressureGradientForm::MinimumPressure) => {
+                    // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
+                    for (j, g) in pressured() {
+                        sum += *g * (p[*j as usize] - offset);
+                    }
+                    if !blk.h.is_empty() {
+                        for (j, h) in js.iter().zip(&blk.h[a..b]) {
+                            if !role[*j as usize].is_ghost() {
+                                sum += *h;
+                            }
+                        }
+                    }
+                    sum = c[i] * sum;
                 }
             }
             *grad = sum * scale;
@@ -458,8 +609,8 @@ mod tests {
                         continue;
                     }
                     let xj = DVec2::new(ix as f64 * s, iy as f64 * s);
-                    split += pair_term(centre, alpha, xj, alpha, s_f, re_f, DVec2::ZERO).w;
-                    standard += pair_term(centre, 1, xj, 1, s, 2.0 * s, DVec2::ZERO).w;
+                    split += pair_term(centre, alpha, xj, alpha, s_f, re_f, DVec2::ZERO, false).w;
+                    standard += pair_term(centre, 1, xj, 1, s, 2.0 * s, DVec2::ZERO, false).w;
                 }
             }
             assert!((standard / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: scenario 1 gives {}", standard / n0);
@@ -514,6 +665,8 @@ mod tests {
                     *p = 1000.0 + 5000.0 * x.x;
                 }
             }
+            // As the step runs them (the correction is the identity on this initial lattice).
+            world.run_system_once(gradient_correction_matrix).unwrap();
             world.run_system_once(pressure_gradient_mr).unwrap();
             let t = world.resource::<ParticleTable>();
             let exact = DVec2::new(5000.0, 0.0);
@@ -533,5 +686,103 @@ mod tests {
             assert!(far < 1e-9, "alpha {alpha}: far {far}");
             assert!(fine < fine_bound && coarse < coarse_bound, "alpha {alpha}: fine {fine}, coarse {coarse}");
         }
+    }
+
+    #[test]
+    fn split_route_gain_is_the_identity_inside_a_coarse_lattice() {
+        // Bound: round-off (1e-12). As for n (the test above): the fictitious pairs with the
+        // neighbours plus the self pairs (`self_gain`) sum the fine lattice, whose gain
+        // `(d/n0) sum r (x) r w / r^2` is the identity by its square symmetry.
+        for alpha in [2u32, 3, 4] {
+            let n0 = lattice_constants(2.0).n0;
+            let s = alpha as f64 * 0.01;
+            let (re_f, s_f) = (0.02, 0.01);
+            let mut b = DVec3::new(self_gain(alpha, 2.0), 0.0, self_gain(alpha, 2.0));
+            for ix in -4i32..=4 {
+                for iy in -4i32..=4 {
+                    if ix != 0 || iy != 0 {
+                        b += pair_term(DVec2::ZERO, alpha, DVec2::new(ix as f64 * s, iy as f64 * s), alpha, s_f, re_f, DVec2::ZERO, true).b;
+                    }
+                }
+            }
+            let b = b * (2.0 / n0);
+            assert!((b.x - 1.0).abs() < 1e-12 && b.y.abs() < 1e-12 && (b.z - 1.0).abs() < 1e-12, "alpha {alpha}: gain {b}");
+        }
+    }
+
+    #[test]
+    fn gradient_gain_is_the_identity_at_a_fine_coarse_interface() {
+        // At the initial offset the fictitious particles tile the fine lattice, so the gain
+        // of every fluid particle within 3 coarse spacings of the interface is the identity, as
+        // its n is n0 (measured largest deviation printed). Bound: round-off, 1e-12. So the
+        // correction does nothing at rest on the initial lattice.
+        for alpha in [2u32, 3, 4] {
+            let sim = Simulation::new(&interface_scene(alpha), 1).unwrap();
+            let t = sim.world().resource::<ParticleTable>();
+            let scale = 2.0 / sim.params().n0;
+            let slots = band(t, 3.0 * alpha as f64 * 0.01);
+            let worst = slots.iter().map(|&i| (t.gradient_gain[i] * scale - DVec3::new(1.0, 0.0, 1.0)).abs().max_element()).fold(0.0, f64::max);
+            println!("alpha {alpha}: interface gain, largest deviation from the identity {worst:.1e}");
+            assert!(worst < 1e-12, "alpha {alpha}: {worst}");
+        }
+    }
+
+    #[test]
+    fn corrected_gradient_is_exact_on_a_sheared_coarse_lattice() {
+        // Coarse water (alpha = 2, fine walls) whose rows are sheared: x += 0.3 (y - 0.3 m), a
+        // lattice of parallelograms, on which sum g_ij = 0 but the gain is not the identity.
+        // P = 1000 + 3000 x + 5000 y Pa. Far from the walls (and not split), the symmetric form
+        // without the correction is off by the gain (measured largest relative error 0.060,
+        // printed); with it, exact to round-off (8e-13). Bounds: uncorrected above 0.03, half
+        // the measured value (so that the test sees a shear that matters), corrected 1e-9.
+        let scene = |correction: &str| {
+            let text = format!(
+                r#"Scene(
+                    name: "sheared",
+                    numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+                               sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0,
+                               gradient_correction: {correction}),
+                    end_time_s: 0.1,
+                    tank: (width_m: 0.96, height_m: 0.6),
+                    levels: [(spacing_ratio: 2)],
+                    fluid: [(min_m: (0.0, 0.0), max_m: (0.96, 0.6), level: 1)],
+                )"#
+            );
+            Scene::from_ron(&text).unwrap()
+        };
+        let exact = DVec2::new(3000.0, 5000.0);
+        let mut errors = Vec::new();
+        for correction in ["Off", "Coarse"] {
+            let mut sim = Simulation::new(&scene(correction), 1).unwrap();
+            let world = sim.world_mut();
+            for (mut x, role) in world.query::<(&mut crate::components::Position, &Role)>().iter_mut(world) {
+                if *role == Role::Fluid {
+                    x.0.x += 0.3 * (x.0.y - 0.3);
+                }
+            }
+            world.run_system_once(crate::neighbours::bin_particles).unwrap();
+            world.run_system_once(number_density_mr).unwrap();
+            world.run_system_once(crate::systems::free_surface::free_surface_eq8).unwrap();
+            {
+                let mut t = world.resource_mut::<ParticleTable>();
+                let t = &mut *t;
+                for (p, x) in t.p.iter_mut().zip(&t.pos) {
+                    *p = 1000.0 + exact.dot(*x);
+                }
+            }
+            if correction == "Coarse" {
+                world.run_system_once(gradient_correction_matrix).unwrap();
+            }
+            world.run_system_once(pressure_gradient_mr).unwrap();
+            let t = world.resource::<ParticleTable>();
+            let inner: Vec<usize> = (0..t.len())
+                .filter(|&i| t.role[i] == Role::Fluid && (0.2..=0.4).contains(&t.pos[i].y) && (0.3..=0.66).contains(&t.pos[i].x))
+                .collect();
+            assert!(inner.len() > 100 && inner.iter().all(|&i| t.split_weight[i] == 0.0));
+            errors.push(inner.iter().map(|&i| (t.grad_p[i] - exact).length() / exact.length()).fold(0.0, f64::max));
+        }
+        println!("sheared coarse lattice, linear pressure: gradient error {:.3} without the correction, {:.1e} with", errors[0], errors[1]);
+        assert!(errors[0] > 0.03, "uncorrected error {}", errors[0]);
+        assert!(errors[1] < 1e-9, "corrected error {}", errors[1]);
     }
 }
