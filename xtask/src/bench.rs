@@ -40,22 +40,26 @@ fn steps_arg(args: &[String], default: u64) -> std::result::Result<u64, String> 
     Ok(steps)
 }
 
-/// `cargo xtask bench-mr`: `dam_break` and `dam_break_mr` for the same steps on 2 threads,
-/// side by side in this process.
+/// `cargo xtask bench-mr`: `dam_break`, `dam_break_mr` and `dam_break_mr` without the coarse
+/// gradient correction (`gradient_correction: Off`, what it costs) for the same steps on 2
+/// threads, side by side in this process.
 pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
     let steps = steps_arg(args, 1000)?;
     let load = |name: &str| Scene::load(&crate::root().join("scenes").join(name)).map_err(|e| e.to_string());
     let (sr, mr) = (load("dam_break.ron")?, load("dam_break_mr.ron")?);
+    let mut mr_off = mr.clone();
+    mr_off.numerics.gradient_correction = mrmps_engine::scene::GradientCorrection::Off;
     println!("dam_break vs dam_break_mr, {steps} steps after 50 warm-up steps, 2 threads, release build");
-    let results = [("dam_break", measure(&sr, 2, steps)?), ("dam_break_mr", measure(&mr, 2, steps)?)];
+    let results = [("dam_break", measure(&sr, 2, steps)?), ("dam_break_mr", measure(&mr, 2, steps)?), ("mr, no corr.", measure(&mr_off, 2, steps)?)];
     println!("{:>14} {:>10} {:>10} {:>22}", "scene", "particles", "wall [s]", "particle-steps/s");
     for (name, r) in &results {
         println!("{:>14} {:>10} {:>10.2} {:>22.3e}", name, r.particles, r.wall, r.particles as f64 * r.steps as f64 / r.wall);
     }
     println!("wall-time saving of dam_break_mr: {:.1} %", 100.0 * (1.0 - results[1].1.wall / results[0].1.wall));
-    println!("\nseconds per stage:");
+    println!("wall-time saving without the coarse gradient correction: {:.1} %", 100.0 * (1.0 - results[2].1.wall / results[0].1.wall));
+    println!("\nseconds per stage:{:>13} {:>12} {:>12}", "dam_break", "dam_break_mr", "no corr.");
     for (k, (stage, t_sr)) in results[0].1.stages.iter().enumerate() {
-        println!("{:>20} {:>10.3} {:>10.3}", stage, t_sr, results[1].1.stages[k].1);
+        println!("{:>20} {:>10.3} {:>12.3} {:>12.3}", stage, t_sr, results[1].1.stages[k].1, results[2].1.stages[k].1);
     }
     Ok(())
 }

@@ -58,10 +58,10 @@ pub struct ParticleTable {
     /// within its split radius while the finest one is only in the blend band (three or more
     /// levels). Empty otherwise.
     pub blend_base: Vec<u8>,
-    /// Multi-resolution scenes: with `GradientCorrection::Coarse`, the gain of the slot's
-    /// gradient on a linear field without the `d/n0` prefactor, `sum r (x) r w / r^2` over its
-    /// pressured (non-ghost) pair terms and its self pairs, as (xx, xy, yy); zero without.
-    /// Empty in single-resolution scenes.
+    /// Multi-resolution scenes: with `GradientCorrection::Coarse`, for fluid slots of the
+    /// coarser levels, the gain of the slot's gradient on a linear field without the `d/n0`
+    /// prefactor, `sum r (x) r w / r^2` over its pressured (non-ghost) pair terms and its self
+    /// pairs, as (xx, xy, yy); zero elsewhere. Empty in single-resolution scenes.
     pub gradient_gain: Vec<glam::DVec3>,
     /// Multi-resolution scenes with `GradientCorrection::Coarse`: the matrix that multiplies the
     /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).

@@ -213,17 +213,16 @@ struct Scan<'a> {
     binned: &'a [DVec2],
     role: &'a [Role],
     selfs: &'a SelfTerms,
-    /// Whether to sum the gain tensor.
-    gain: bool,
 }
 
 impl Scan<'_> {
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
-    /// neighbour when `merge`, and `scale` times its gain tensor over pressured neighbours (self
-    /// pairs included) to `gain`; returns `scale` times its number density (self term included).
+    /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
+    /// neighbours (self pairs included) to `gain`; returns `scale` times its number density
+    /// (self term included).
     #[allow(clippy::too_many_arguments)]
-    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>, gain: &mut DVec3) -> f64 {
+    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>, mut gain: Option<&mut DVec3>) -> f64 {
         let (p, pos) = (&self.p, self.pos);
         let (xi, si) = (pos[i], p.spacing(li as u8));
         let s_f = p.spacing(lf as u8);
@@ -240,11 +239,13 @@ impl Scan<'_> {
                 if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
                     return;
                 }
-                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat, self.gain);
+                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat, gain.is_some());
                 if t.w > 0.0 {
                     sum += t.w;
-                    if self.gain && !self.role[j].is_ghost() {
-                        *gain += t.b * scale;
+                    if let Some(b) = gain.as_deref_mut()
+                        && !self.role[j].is_ghost()
+                    {
+                        *b += t.b * scale;
                     }
                     let t = PairTerm { w: t.w * scale, g: t.g * scale, h: t.h * scale, hm: t.hm * scale, b: DVec3::ZERO };
                     let existing = if merge { out.iter_mut().find(|(k, _)| *k as usize == j) } else { None };
@@ -262,9 +263,9 @@ impl Scan<'_> {
         }
         if alpha_i > 1 {
             sum += self.selfs.self_n[alpha_i as usize];
-            if self.gain {
-                let b = self.selfs.self_b[alpha_i as usize] * scale;
-                *gain += DVec3::new(b, 0.0, b);
+            if let Some(b) = gain {
+                let s = self.selfs.self_b[alpha_i as usize] * scale;
+                *b += DVec3::new(s, 0.0, s);
             }
         }
         sum * scale
@@ -296,7 +297,7 @@ pub fn number_density_mr(
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
-    let scan = Scan { p, ratio, margin, ghat, grid: &grid, pos, binned, role, selfs: &selfs, gain: corrected };
+    let scan = Scan { p, ratio, margin, ghat, grid: &grid, pos, binned, role, selfs: &selfs };
     let outputs =
         t.n.par_chunks_mut(BLOCK)
             .zip(t.gradient_gain.par_chunks_mut(BLOCK))
@@ -377,12 +378,14 @@ pub fn number_density_mr(
             base_out[k] = base as u8;
             local.clear();
             let mut n = 0.0;
+            // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
+            let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
             if lambda < 1.0 {
-                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local, &mut gain);
+                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local, wants_gain.then_some(&mut gain));
             }
             if lambda > 0.0 {
-                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local, &mut gain);
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local, wants_gain.then_some(&mut gain));
             }
             *n_i = n;
             gain_out[k] = gain;
@@ -453,7 +456,7 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
 pub const CORRECTION_FROM: f64 = 0.5;
 /// Smallest eigenvalue from which the correction is applied in full; between the two it is
 /// blended in by a smoothstep, so that a particle's force does not jump as its neighbourhood
-/// fills. Coarse particles inside still water have 0.8-0.96.
+/// fills. Coarse particles inside still water have 0.79-0.96 (still_water_mr.ron at 2 s).
 pub const CORRECTION_FULL: f64 = 0.8;
 
 /// The correction matrix of every slot (`GradientCorrection::Coarse`): for a fluid particle
@@ -492,7 +495,7 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
-    let (p, role) = (&t.p, &t.role);
+    let (p, role, level) = (&t.p, &t.role, &t.level);
     let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, grad) in out.iter_mut().enumerate() {
@@ -521,7 +524,8 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                 }
                 (Some(c), PressureGradientForm::Symmetric) => {
                     // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two
-                    // sides, each with its particle's correction.
+                    // sides, each with its particle's correction (the identity on the finest
+                    // level, so not multiplied there).
                     let (mut own, hydrostatic) = (DVec2::ZERO, !blk.h.is_empty());
                     for e in a..b {
                         let j = blk.j[e] as usize;
@@ -531,9 +535,10 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                         let g = blk.g[e];
                         let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
                         own += g * p[i] + hi;
-                        sum += c[j] * (g * p[j] + hj);
+                        let theirs = g * p[j] + hj;
+                        sum += if level[j] == 0 { theirs } else { c[j] * theirs };
                     }
-                    sum += c[i] * own;
+                    sum += if level[i] == 0 { own } else { c[i] * own };
                 }
                 (Some(c), PressureGradientForm::MinimumPressure) => {
                     // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
@@ -713,14 +718,17 @@ mod tests {
     #[test]
     fn gradient_gain_is_the_identity_at_a_fine_coarse_interface() {
         // At the initial offset the fictitious particles tile the fine lattice, so the gain
-        // of every fluid particle within 3 coarse spacings of the interface is the identity, as
-        // its n is n0 (measured largest deviation printed). Bound: round-off, 1e-12. So the
-        // correction does nothing at rest on the initial lattice.
+        // of every coarse fluid particle within 3 coarse spacings of the interface (split,
+        // blended or not) is the identity, as its n is n0 (measured largest deviation
+        // printed). Bound: round-off, 1e-12. So the correction does nothing on the initial
+        // lattice. (The gain is summed for coarse fluid only: the finest level is not
+        // corrected.)
         for alpha in [2u32, 3, 4] {
             let sim = Simulation::new(&interface_scene(alpha), 1).unwrap();
             let t = sim.world().resource::<ParticleTable>();
             let scale = 2.0 / sim.params().n0;
-            let slots = band(t, 3.0 * alpha as f64 * 0.01);
+            let slots: Vec<usize> = band(t, 3.0 * alpha as f64 * 0.01).into_iter().filter(|&i| t.level[i] > 0).collect();
+            assert!(slots.len() >= 15, "{} coarse slots", slots.len());
             let worst = slots.iter().map(|&i| (t.gradient_gain[i] * scale - DVec3::new(1.0, 0.0, 1.0)).abs().max_element()).fold(0.0, f64::max);
             println!("alpha {alpha}: interface gain, largest deviation from the identity {worst:.1e}");
             assert!(worst < 1e-12, "alpha {alpha}: {worst}");
