@@ -38,10 +38,13 @@ fn front(scene: &mrmps_engine::scene::Scene) -> Vec<(f64, f64)> {
 
 /// The multi-resolution dam break (`scenes/dam_break_mr.ron`) at twice the paper's spacing
 /// runs to `T = 3` and follows both the data and the single-resolution front at the same
-/// spacing. `cargo xtask validate` measures at the paper resolution an RMS against Martin &
-/// Moyce of 0.198 and a largest `|Z_MR - Z_SR|` of 0.155 (0.151 and 0.176 at this spacing);
-/// the bounds are 1.5 times the paper-resolution figures. Before the blended split
-/// (`coarse_split: Blended`) the paper-resolution run stopped at t = 0.09 s.
+/// spacing. The bounds are 1.5 times the paper-resolution figures that `cargo xtask validate`
+/// measured before the coarse gradient correction (2026-12-13): an RMS against Martin & Moyce
+/// of 0.198 and a largest `|Z_MR - Z_SR|` of 0.155 (0.151 and 0.176 at this spacing). With the
+/// correction (2026-12-14) it measures 0.233 and 0.057 at the paper resolution, 0.215 and 0.096
+/// at this spacing: closer to the single-resolution front, and so as far from the data as it.
+/// Before the blended split (`coarse_split: Blended`) the paper-resolution run stopped at
+/// t = 0.09 s.
 #[test]
 fn coarse_multi_resolution_dam_break_follows_the_single_resolution_front() {
     let (mut mr, mut sr) = (common::scene("dam_break_mr.ron"), common::scene("dam_break.ron"));
