@@ -1,4 +1,5 @@
-//! Still water (`scenes/still_water.ron`, 40 cm x 20 cm, 5 mm spacing) held for 2 s.
+//! Still water (`scenes/still_water.ron`, 40 cm x 20 cm, 5 mm spacing) held for 2 s, and the
+//! same tank with a coarse bottom layer and with three levels.
 //!
 //! Bounds (issue 2): the pressure probe 2 cm above the bottom, averaged over the last 0.5 s,
 //! within 3 % of `rho g h` (the hydrostatic law, h = 0.18 m below the initial surface); no fluid
@@ -24,6 +25,15 @@ fn still_water_holds_hydrostatic_pressure_and_level() {
 #[test]
 fn still_water_with_a_coarse_bottom_layer_holds_the_same_bounds() {
     still_water("still_water_mr.ron");
+}
+
+/// And with three levels (`scenes/still_water_3level.ron`: the bottom 4 cm at 2 cm, the next
+/// 4 cm at 1 cm, the rest at 5 mm): level 2 meets level 1 with `alpha = 2` and the walls with
+/// `alpha = 4`. Measured 2026-12-14: probe -0.25 %, surface 0.73 l0 (without the coarse gradient
+/// correction -0.73 %, 0.80 l0).
+#[test]
+fn still_water_with_three_levels_holds_the_same_bounds() {
+    still_water("still_water_3level.ron");
 }
 
 fn still_water(name: &str) {
