@@ -508,25 +508,30 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
             let (js, gs) = (&blk.j[a..b], &blk.g[a..b]);
             let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
             let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
-            let mut sum = DVec2::ZERO;
-            match (corr, form) {
-                (None, _) => {
-                    for (j, g) in pressured() {
-                        sum += *g * (p[*j as usize] - offset);
-                    }
-                    if !blk.h.is_empty() {
-                        for (j, h) in js.iter().zip(&blk.h[a..b]) {
-                            if !role[*j as usize].is_ghost() {
-                                sum += *h;
-                            }
+            // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
+            let uncorrected = || {
+                let mut sum = DVec2::ZERO;
+                for (j, g) in pressured() {
+                    sum += *g * (p[*j as usize] - offset);
+                }
+                if !blk.h.is_empty() {
+                    for (j, h) in js.iter().zip(&blk.h[a..b]) {
+                        if !role[*j as usize].is_ghost() {
+                            sum += *h;
                         }
                     }
                 }
+                sum
+            };
+            let sum = match (corr, form) {
+                (None, _) => uncorrected(),
+                // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
+                (Some(c), PressureGradientForm::MinimumPressure) => c[i] * uncorrected(),
                 (Some(c), PressureGradientForm::Symmetric) => {
                     // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two
                     // sides, each with its particle's correction (the identity on the finest
                     // level, so not multiplied there).
-                    let (mut own, hydrostatic) = (DVec2::ZERO, !blk.h.is_empty());
+                    let (mut own, mut sum, hydrostatic) = (DVec2::ZERO, DVec2::ZERO, !blk.h.is_empty());
                     for e in a..b {
                         let j = blk.j[e] as usize;
                         if role[j].is_ghost() {
@@ -538,23 +543,9 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                         let theirs = g * p[j] + hj;
                         sum += if level[j] == 0 { theirs } else { c[j] * theirs };
                     }
-                    sum += if level[i] == 0 { own } else { c[i] * own };
+                    sum + if level[i] == 0 { own } else { c[i] * own }
                 }
-                (Some(c), PressureGradientForm::MinimumPressure) => {
-                    // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
-                    for (j, g) in pressured() {
-                        sum += *g * (p[*j as usize] - offset);
-                    }
-                    if !blk.h.is_empty() {
-                        for (j, h) in js.iter().zip(&blk.h[a..b]) {
-                            if !role[*j as usize].is_ghost() {
-                                sum += *h;
-                            }
-                        }
-                    }
-                    sum = c[i] * sum;
-                }
-            }
+            };
             *grad = sum * scale;
         }
     });
@@ -598,15 +589,18 @@ mod tests {
     }
 
     #[test]
-    fn split_route_reproduces_n0_inside_a_coarse_lattice() {
+    fn split_route_reproduces_n0_and_the_identity_gain_inside_a_coarse_lattice() {
         // Bound: round-off (1e-12). The alpha^2 fictitious particles of every coarse particle
-        // tile the fine lattice, so Eqs. 11 + 16 sum the fine lattice exactly.
+        // tile the fine lattice, so Eqs. 11 + 16 sum the fine lattice exactly; so do the gain
+        // tensor's pair terms plus the self pairs (`self_gain`), and the fine lattice's gain
+        // `(d/n0) sum r (x) r w / r^2` is the identity by its square symmetry.
         for alpha in [2u32, 3, 4] {
             let n0 = lattice_constants(2.0).n0;
             let s = alpha as f64 * 0.01;
             let (re_f, s_f) = (0.02, 0.01);
             let centre = DVec2::ZERO;
             let mut split = self_number_density(alpha, 2.0);
+            let mut gain = DVec3::new(self_gain(alpha, 2.0), 0.0, self_gain(alpha, 2.0));
             let mut standard = 0.0;
             for ix in -4i32..=4 {
                 for iy in -4i32..=4 {
@@ -614,12 +608,16 @@ mod tests {
                         continue;
                     }
                     let xj = DVec2::new(ix as f64 * s, iy as f64 * s);
-                    split += pair_term(centre, alpha, xj, alpha, s_f, re_f, DVec2::ZERO, false).w;
+                    let t = pair_term(centre, alpha, xj, alpha, s_f, re_f, DVec2::ZERO, true);
+                    split += t.w;
+                    gain += t.b;
                     standard += pair_term(centre, 1, xj, 1, s, 2.0 * s, DVec2::ZERO, false).w;
                 }
             }
             assert!((standard / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: scenario 1 gives {}", standard / n0);
             assert!((split / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: split route gives {}", split / n0);
+            let gain = gain * (2.0 / n0);
+            assert!((gain - DVec3::new(1.0, 0.0, 1.0)).abs().max_element() < 1e-12, "alpha {alpha}: split-route gain {gain}");
         }
     }
 
@@ -690,28 +688,6 @@ mod tests {
             println!("alpha {alpha}: linear-pressure gradient error: fine {fine:.3}, coarse {coarse:.3}, far from the interface {far:.1e}");
             assert!(far < 1e-9, "alpha {alpha}: far {far}");
             assert!(fine < fine_bound && coarse < coarse_bound, "alpha {alpha}: fine {fine}, coarse {coarse}");
-        }
-    }
-
-    #[test]
-    fn split_route_gain_is_the_identity_inside_a_coarse_lattice() {
-        // Bound: round-off (1e-12). As for n (the test above): the fictitious pairs with the
-        // neighbours plus the self pairs (`self_gain`) sum the fine lattice, whose gain
-        // `(d/n0) sum r (x) r w / r^2` is the identity by its square symmetry.
-        for alpha in [2u32, 3, 4] {
-            let n0 = lattice_constants(2.0).n0;
-            let s = alpha as f64 * 0.01;
-            let (re_f, s_f) = (0.02, 0.01);
-            let mut b = DVec3::new(self_gain(alpha, 2.0), 0.0, self_gain(alpha, 2.0));
-            for ix in -4i32..=4 {
-                for iy in -4i32..=4 {
-                    if ix != 0 || iy != 0 {
-                        b += pair_term(DVec2::ZERO, alpha, DVec2::new(ix as f64 * s, iy as f64 * s), alpha, s_f, re_f, DVec2::ZERO, true).b;
-                    }
-                }
-            }
-            let b = b * (2.0 / n0);
-            assert!((b.x - 1.0).abs() < 1e-12 && b.y.abs() < 1e-12 && (b.z - 1.0).abs() < 1e-12, "alpha {alpha}: gain {b}");
         }
     }
 
