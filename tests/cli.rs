@@ -67,6 +67,11 @@ fn check_reports_the_dam_break_mr_count_within_one_percent_of_the_paper() {
     let (out, total) = check_total("scenes/dam_break_mr.ron");
     assert!((total / 8_975.0 - 1.0).abs() < 0.01, "{out}");
     assert!(out.contains("level 1 (0.00365 m): 1920"), "{out}");
+    // The scheme's settings, as the scene file leaves them (the defaults).
+    assert!(
+        out.contains("multi-resolution: coarse_split Blended, fictitious_pressure Host, interface_forces Balanced, gradient_correction Coarse"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -38,6 +38,12 @@ pub fn check(path: &Path, allow_large: bool) -> Result<(), Failure> {
             })
             .collect();
         println!("resolution levels: {}", per_level.join(", "));
+        // The multi-resolution settings, several of which are not the paper's defaults
+        // (docs/method-choices.md): said here so that a run's scheme is visible without the file.
+        println!(
+            "multi-resolution: coarse_split {:?}, fictitious_pressure {:?}, interface_forces {:?}, gradient_correction {:?}",
+            p.coarse_split, p.fictitious_pressure, p.interface_forces, p.gradient_correction
+        );
     }
     println!(
         "l0 = {} m, re = {} m, n0 = {:.6}, c = {} m/s, dt = {:.4e} s, end time {} s",
