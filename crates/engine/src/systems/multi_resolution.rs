@@ -60,12 +60,18 @@ pub fn fictitious_offsets(alpha: u32, s: f64) -> impl Iterator<Item = DVec2> {
 /// The self term of Eq. 16 for a host split into `alpha^2` fictitious particles, with the
 /// kernel radius `kernel_ratio` fictitious spacings: `(1/alpha^2) sum_k sum_{m != k} w`.
 pub fn self_number_density(alpha: u32, kernel_ratio: f64) -> f64 {
+    self_pair_mean(alpha, |r| weight(r.length(), kernel_ratio))
+}
+
+/// `(1/alpha^2) sum_k sum_{m != k} f(r_mk)` over the self pairs of a host split into `alpha^2`
+/// fictitious particles of unit spacing, `r_mk = o_m - o_k`.
+fn self_pair_mean(alpha: u32, f: impl Fn(DVec2) -> f64) -> f64 {
     let offs: Vec<DVec2> = fictitious_offsets(alpha, 1.0).collect();
     let mut sum = 0.0;
     for (k, a) in offs.iter().enumerate() {
         for (m, b) in offs.iter().enumerate() {
             if k != m {
-                sum += weight((*b - *a).length(), kernel_ratio);
+                sum += f(*b - *a);
             }
         }
     }
@@ -171,18 +177,10 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
 /// add nothing to the gradient directly (their terms cancel), but the missing own fictitious
 /// neighbours leave `2 P_k sum_m g_mk` on each fictitious particle, which carries this gain.
 pub fn self_gain(alpha: u32, kernel_ratio: f64) -> f64 {
-    let offs: Vec<DVec2> = fictitious_offsets(alpha, 1.0).collect();
-    let mut sum = 0.0;
-    for a in &offs {
-        for b in &offs {
-            let r = *b - *a;
-            let r2 = r.length_squared();
-            if r2 > 0.0 {
-                sum += r.x * r.x / r2 * weight(r2.sqrt(), kernel_ratio);
-            }
-        }
-    }
-    sum / (alpha * alpha) as f64
+    self_pair_mean(alpha, |r| {
+        let r2 = r.length_squared();
+        r.x * r.x / r2 * weight(r2.sqrt(), kernel_ratio)
+    })
 }
 
 /// Eq. 16's self terms for every possible split ratio, and the kernel ratio.
