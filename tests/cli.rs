@@ -55,32 +55,62 @@ fn check_total(scene: &str) -> (String, f64) {
     (out, total)
 }
 
+/// The exact particle counts of every shipped scene, as `check` prints them. The builds are
+/// deterministic, so any change of a count is a change of the scene or of how walls and
+/// lattices are built, and must be seen here (the fluid counts are the blocks' lattices:
+/// dam break 80 x 160, still water 80 x 40). Each is also within 1-2 % of the paper's count
+/// where the paper gives one (14,734, 8,975, 6,242, 4,242).
 #[test]
-fn check_reports_the_dam_break_count_within_one_percent_of_the_paper() {
-    let (out, total) = check_total("scenes/dam_break.ron");
-    assert!((total / 14_734.0 - 1.0).abs() < 0.01, "{out}");
-    assert!(out.contains("fluid 12800"), "{out}");
+fn check_reports_the_exact_particle_counts_of_the_shipped_scenes() {
+    let cases: &[(&str, &str, Option<&str>, Option<(f64, f64)>)] = &[
+        ("dam_break", "particles: 14738 (fluid 12800, wall 642, ghost 1296)", None, Some((14_734.0, 0.01))),
+        (
+            "dam_break_mr",
+            "particles: 8978 (fluid 7040, wall 642, ghost 1296)",
+            Some("resolution levels: level 0 (0.001825 m): 7058, level 1 (0.00365 m): 1920"),
+            Some((8_975.0, 0.01)),
+        ),
+        ("landslide", "particles: 6287 (fluid 5350, wall 294, ghost 643)", None, Some((6_242.0, 0.02))),
+        (
+            "landslide_mr",
+            "particles: 4199 (fluid 3262, wall 294, ghost 643)",
+            Some("resolution levels: level 0 (0.025 m): 3503, level 1 (0.05 m): 696"),
+            Some((4_242.0, 0.02)),
+        ),
+        ("still_water", "particles: 3818 (fluid 3200, wall 202, ghost 416)", None, None),
+        (
+            "still_water_mr",
+            "particles: 2858 (fluid 2240, wall 202, ghost 416)",
+            Some("resolution levels: level 0 (0.005 m): 2538, level 1 (0.01 m): 320"),
+            None,
+        ),
+        (
+            "still_water_3level",
+            "particles: 2738 (fluid 2120, wall 202, ghost 416)",
+            Some("resolution levels: level 0 (0.005 m): 2538, level 1 (0.01 m): 160, level 2 (0.02 m): 40"),
+            None,
+        ),
+    ];
+    for &(name, counts, levels, paper) in cases {
+        let (out, total) = check_total(&format!("scenes/{name}.ron"));
+        assert!(out.lines().any(|l| l == counts), "{name}: expected {counts:?} in {out}");
+        if let Some(levels) = levels {
+            assert!(out.lines().any(|l| l == levels), "{name}: expected {levels:?} in {out}");
+        }
+        if let Some((count, within)) = paper {
+            assert!((total / count - 1.0).abs() < within, "{name}: {total} against the paper's {count}");
+        }
+    }
 }
 
 #[test]
-fn check_reports_the_dam_break_mr_count_within_one_percent_of_the_paper() {
-    let (out, total) = check_total("scenes/dam_break_mr.ron");
-    assert!((total / 8_975.0 - 1.0).abs() < 0.01, "{out}");
-    assert!(out.contains("level 1 (0.00365 m): 1920"), "{out}");
+fn check_prints_the_multi_resolution_settings() {
+    let (out, _) = check_total("scenes/dam_break_mr.ron");
     // The scheme's settings, as the scene file leaves them (the defaults).
     assert!(
         out.contains("multi-resolution: coarse_split Blended, fictitious_pressure Host, interface_forces Balanced, gradient_correction Coarse"),
         "{out}"
     );
-}
-
-#[test]
-fn check_reports_the_landslide_counts_within_two_percent_of_the_paper() {
-    // Issue 4: 6,242 (single resolution) and 4,242 (the coarse 292 cm x 60 cm region).
-    let (out, total) = check_total("scenes/landslide.ron");
-    assert!((total / 6_242.0 - 1.0).abs() < 0.02, "{out}");
-    let (out, total) = check_total("scenes/landslide_mr.ron");
-    assert!((total / 4_242.0 - 1.0).abs() < 0.02, "{out}");
 }
 
 #[test]
@@ -153,15 +183,20 @@ fn resume_continues_a_run_bit_for_bit() {
 
 #[test]
 fn a_scene_too_large_for_the_memory_is_refused_before_building() {
-    // 5e-5 m spacing: 3.2e7 fluid particles, about 30 GiB at 1 KiB each (this machine has 24).
+    // 2e-4 m spacing: 2e6 fluid particles, about 1.9 GiB at 1 KiB each, against a stated limit
+    // of 1 GiB: refused on any host. (The default limit, the machine's available memory, is
+    // the host's own; the shipped scenes need well under 1 GiB, as the last check shows.)
     let dir = temp_dir("large");
     let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
-    let text = text.replacen("spacing_m: 0.005", "spacing_m: 0.00005", 1).replacen("radius_m: Some(0.02)", "radius_m: Some(0.0001)", 1);
+    let text = text.replacen("spacing_m: 0.005", "spacing_m: 0.0002", 1).replacen("radius_m: Some(0.02)", "radius_m: Some(0.0008)", 1);
     let path = dir.join("huge.ron");
     std::fs::write(&path, text).unwrap();
     let p = path.to_str().unwrap();
-    rejected(&mrmps(&["check", p]), 2, &["would build about", "--allow-large"]);
-    rejected(&mrmps(&["run", p, "--out", dir.join("o").to_str().unwrap()]), 2, &["GiB available"]);
+    rejected(&mrmps(&["check", p, "--memory-limit", "1"]), 2, &["would build about 2.0", "1.0 GiB of --memory-limit", "--allow-large"]);
+    rejected(&mrmps(&["run", p, "--memory-limit", "1", "--out", dir.join("o").to_str().unwrap()]), 2, &["would build about", "--allow-large"]);
+    assert!(!dir.join("o").exists(), "the refused run created its folder");
+    rejected(&mrmps(&["check", p, "--memory-limit", "0"]), 2, &["--memory-limit"]);
+    assert!(mrmps(&["check", "scenes/dam_break.ron", "--memory-limit", "1"]).status.success());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -303,4 +338,118 @@ fn a_run_that_blows_up_stops_naming_the_step_and_keeps_its_outputs() {
         std::fs::read(again.join("final_particles.csv")).unwrap(),
         "the resumed run's last good step differs from the first run's"
     );
+}
+
+/// Reads `"key": value` from a summary.json as text.
+fn summary_field(summary: &str, key: &str) -> String {
+    let at = summary.find(&format!("\"{key}\": ")).unwrap_or_else(|| panic!("{key} missing from {summary}")) + key.len() + 4;
+    summary[at..].split([',', '\n']).next().unwrap().trim().trim_matches('"').to_string()
+}
+
+/// Starts `mrmps run` on the still water far past its end and sends `signal` once the run is
+/// stepping (its pressure series has `samples` rows); returns the output folder and the output.
+fn interrupted_run(dir: &Path, name: &str, signal: &str, samples: usize) -> (PathBuf, Output) {
+    let out = dir.join(name);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mrmps"))
+        .args(["run", "scenes/still_water.ron", "--until", "1000", "--threads", "2", "--vtk", "40", "--out", out.to_str().unwrap()])
+        .current_dir(common::root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let series = out.join("bottom_pressure.csv.partial");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&series).map_or(0, |t| t.lines().count()) < 1 + samples {
+        assert!(start.elapsed().as_secs() < 300, "the run did not start stepping");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before the signal");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    (out, child.wait_with_output().unwrap())
+}
+
+#[test]
+fn a_signal_stops_the_run_at_a_step_end_with_every_output_and_resume_continues_bit_for_bit() {
+    // Issue 12: Ctrl-C (SIGINT) or SIGTERM stops the run at the end of the step it is in, writes
+    // every output of that step and a checkpoint, the summary with status "interrupted", and
+    // exits with 130.
+    let dir = temp_dir("interrupt");
+    for (signal, name) in [("INT", "int"), ("TERM", "term")] {
+        let (out, o) = interrupted_run(&dir, name, signal, 5);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(130), "SIG{signal}: {err}");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{err}");
+        assert!(lines[0].starts_with(&format!("interrupted by SIG{signal} at step ")) && lines[0].contains("mrmps resume"), "{err}");
+        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert_eq!(summary_field(&summary, "status"), "interrupted", "{summary}");
+        for f in ["bottom_pressure.csv", "gauge_x0.2.csv", "final_particles.csv", "checkpoint.mrmps", "particles.pvd"] {
+            assert!(out.join(f).exists(), "SIG{signal}: {f} missing");
+        }
+        let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert!(names.iter().all(|n| !n.ends_with(".partial")), "{names:?}");
+        // The last VTK frame is the interrupted step's.
+        let steps = summary_field(&summary, "steps");
+        assert!(out.join("vtk").join(format!("frame_{steps:0>8}.vtp")).exists(), "no VTK frame of step {steps}");
+    }
+    // The interrupted run's last state is the state of a straight run at the same step, and
+    // resuming its checkpoint continues bit for bit.
+    let out = dir.join("int");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let t_stop: f64 = summary_field(&summary, "sim_time_s").parse().unwrap();
+    let straight = |until: f64, name: &str| {
+        let d = dir.join(name);
+        let until = format!("{until:?}");
+        let o = mrmps(&["run", "scenes/still_water.ron", "--until", &until, "--threads", "1", "--out", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        d
+    };
+    let at_stop = straight(t_stop, "straight_at_stop");
+    assert!(
+        std::fs::read(out.join("final_particles.csv")).unwrap() == std::fs::read(at_stop.join("final_particles.csv")).unwrap(),
+        "the interrupted run's final particles differ from the straight run's at t = {t_stop}"
+    );
+    let later = t_stop + 0.02;
+    let resumed = dir.join("resumed");
+    let o = mrmps(&[
+        "resume",
+        out.join("checkpoint.mrmps").to_str().unwrap(),
+        "--until",
+        &format!("{later:?}"),
+        "--threads",
+        "2",
+        "--out",
+        resumed.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let straight_later = straight(later, "straight_later");
+    assert!(
+        std::fs::read(resumed.join("final_particles.csv")).unwrap() == std::fs::read(straight_later.join("final_particles.csv")).unwrap(),
+        "the resumed run differs from the straight run at t = {later}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_damaged_checkpoint_is_refused_in_one_line() {
+    // Issue 12: one changed byte anywhere in a checkpoint (scene text, clock, particles, the
+    // checksum itself) makes `resume` fail with one `error:` line and exit status 2.
+    let dir = temp_dir("damaged");
+    let a = dir.join("a");
+    let o =
+        mrmps(&["run", "scenes/still_water.ron", "--until", "0.01", "--threads", "1", "--checkpoint-every", "0.01", "--out", a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(a.join("checkpoint.mrmps")).unwrap();
+    let n = bytes.len();
+    for at in [20, 200, n / 4, n / 2, 3 * n / 4, n - 9, n - 1] {
+        let mut bad = bytes.clone();
+        bad[at] ^= 0x10;
+        let path = dir.join(format!("bad_{at}.mrmps"));
+        std::fs::write(&path, &bad).unwrap();
+        let o = mrmps(&["resume", path.to_str().unwrap(), "--out", dir.join(format!("out_{at}")).to_str().unwrap()]);
+        rejected(&o, 2, &["checksum"]);
+        assert!(!dir.join(format!("out_{at}")).join("summary.json").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,30 +1,34 @@
 //! Issue 6, short versions of `cargo xtask stress`: the multi-resolution dam-break layouts of
 //! the hard cases (`alpha` = 3 and 4, three levels, coarse up to the free surface, coarse at
 //! the front carried into the splash) at twice the paper's spacing, to t = 0.4 s (past the
-//! impact on the far wall, about 0.3 s), in a tank twice as high as the paper's. Bound: each run completes with every health guard of
-//! the engine on (no non-finite value, no fluid particle out of the domain, through a wall,
-//! faster than sound or crushed) and keeps its particles; the `check` limits on sound speed and
-//! Courant number are unit-tested in `scene.rs`.
+//! impact on the far wall, about 0.3 s), in a tank twice as high as the paper's. Bounds
+//! (`validation::HardRun::check`, the same as `cargo xtask stress`): each run completes with
+//! every health guard of the engine on (no non-finite value, no fluid particle out of the
+//! domain, through a wall, faster than sound or crushed), every fluid particle is inside the
+//! tank at the end, no fluid particle in any step is faster than
+//! `HARD_MAX_MACH` times the sound speed or compressed beyond `HARD_MAX_N_RATIO` (where those come
+//! from is said at the constants). The `check` limits on sound speed and Courant number are
+//! unit-tested in `scene.rs`.
 
 mod common;
 
-use mrmps_engine::Simulation;
-use mrmps_engine::validation::hard_dam_break_layouts;
+use mrmps_engine::validation::{HardRun, hard_dam_break_layouts, hard_run};
 
-/// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s.
-fn layout(k: usize) {
+/// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s and
+/// holds it to the hard-case bounds (`validation::HARD_MAX_MACH`, `HARD_MAX_N_RATIO`).
+fn layout(k: usize) -> HardRun {
     let mut mr = common::scene("dam_break_mr.ron");
     mr.numerics.spacing_m *= 2.0;
     // Walls twice the paper's height: the jet up the far wall tops the paper's at about 0.4 s.
     mr.tank.height_m *= 2.0;
     let scene = hard_dam_break_layouts(&mr, 40, 80).swap_remove(k);
     scene.validate().unwrap_or_else(|e| panic!("{}: {e}", scene.name));
-    let mut sim = Simulation::new(&scene, 2).unwrap();
-    while sim.time() < 0.4 {
-        sim.step().unwrap_or_else(|b| panic!("{}: {b}", scene.name));
+    let run = hard_run(&scene, 2, 0.4).unwrap();
+    println!("{}: {}", scene.name, run.figures());
+    if let Err(e) = run.check(mrmps_engine::validation::HARD_MAX_MACH, mrmps_engine::validation::HARD_MAX_N_RATIO) {
+        panic!("{}: {e}", scene.name);
     }
-    assert_eq!(sim.particle_rows().len(), sim.counts().total());
-    println!("{}: {} particles, {} steps to {:.3} s", scene.name, sim.counts().total(), sim.steps(), sim.time());
+    run
 }
 
 #[test]

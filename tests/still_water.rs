@@ -42,12 +42,14 @@ fn still_water(name: &str) {
     let f = validation::still_water(&scene, 2).unwrap_or_else(|e| panic!("{e}"));
     let err = f.probe_error();
     println!(
-        "{name}: probe {:.1} Pa vs rho g h {:.1} Pa ({:+.2} %), surface within {:.2} l0, largest speed after 1 s {:.3} m/s, fluid momentum at 2 s ({:.2e}, {:.2e}) kg m/s per m",
+        "{name}: probe {:.1} Pa vs rho g h {:.1} Pa ({:+.2} %), surface within {:.2} l0 (worst at t = {:.2} s), largest speed after 1 s {:.3} m/s, at 2 s {:.3} m/s, fluid momentum at 2 s ({:.2e}, {:.2e}) kg m/s per m",
         f.probe_mean_pa,
         f.rho_g_h_pa,
         100.0 * err,
         f.worst_level_m / l0,
+        f.worst_level_at_s,
         f.max_speed_after_1s,
+        f.final_max_speed,
         f.momentum.x,
         f.momentum.y
     );

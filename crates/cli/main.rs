@@ -1,8 +1,10 @@
 //! `mrmps`: check and run MR-WC-MPS scenes.
 //!
 //! Every failure is one line on stderr starting with `error:` and a non-zero exit status:
-//! 2 for bad input (scene or arguments), 1 for a run that had to stop.
+//! 2 for bad input (scene or arguments), 1 for a run that had to stop. A run interrupted by
+//! Ctrl-C or SIGTERM prints one `interrupted by ...` line and exits with 130.
 
+mod interrupt;
 mod json;
 mod progress;
 mod run;
@@ -26,9 +28,8 @@ enum Command {
     Check {
         /// Scene file (RON).
         scene: PathBuf,
-        /// Build the particles even if they may not fit in memory.
-        #[arg(long)]
-        allow_large: bool,
+        #[command(flatten)]
+        memory: MemoryArgs,
     },
     /// Run a scene, writing probes (CSV) and summary.json into the output folder.
     Run {
@@ -36,9 +37,8 @@ enum Command {
         scene: PathBuf,
         #[command(flatten)]
         args: RunArgs,
-        /// Build the particles even if they may not fit in memory.
-        #[arg(long)]
-        allow_large: bool,
+        #[command(flatten)]
+        memory: MemoryArgs,
     },
     /// Continue a run from a checkpoint (bit for bit the same as the uninterrupted run); the
     /// outputs in the folder start at the checkpoint's time.
@@ -48,6 +48,26 @@ enum Command {
         #[command(flatten)]
         args: RunArgs,
     },
+}
+
+/// The memory guard of `check` and `run`: a scene whose particles would not fit is refused
+/// before it is built.
+#[derive(clap::Args)]
+struct MemoryArgs {
+    /// Build the particles even if they may not fit in memory.
+    #[arg(long)]
+    allow_large: bool,
+    /// Memory the run may use, GiB (default: what the machine has available, MemAvailable);
+    /// for a machine shared with other jobs, or a container whose limit the kernel's figure
+    /// does not show.
+    #[arg(long, value_name = "GIB")]
+    memory_limit: Option<f64>,
+}
+
+impl MemoryArgs {
+    fn guard(&self) -> run::MemoryGuard {
+        run::MemoryGuard { allow_large: self.allow_large, limit_gib: self.memory_limit }
+    }
 }
 
 /// What `run` and `resume` share: where the outputs go and what they hold.
@@ -86,9 +106,9 @@ struct RunArgs {
 }
 
 impl RunArgs {
-    fn options(self, allow_large: bool) -> (PathBuf, run::RunOptions) {
+    fn options(self, memory: run::MemoryGuard) -> (PathBuf, run::RunOptions) {
         let RunArgs { out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } = self;
-        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, allow_large })
+        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory })
     }
 }
 
@@ -129,21 +149,23 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Check { scene, allow_large } => run::check(&scene, allow_large),
-        Command::Run { scene, args, allow_large } => {
-            let (out, opt) = args.options(allow_large);
+        Command::Check { scene, memory } => run::check(&scene, &memory.guard()),
+        Command::Run { scene, args, memory } => {
+            let (out, opt) = args.options(memory.guard());
             run::run(&scene, &out, &opt)
         }
         Command::Resume { checkpoint, args } => {
             // The checkpoint's particles were built once already.
-            let (out, opt) = args.options(true);
+            let (out, opt) = args.options(run::MemoryGuard { allow_large: true, limit_gib: None });
             run::resume(&checkpoint, &out, &opt)
         }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("error: {}", f.message.replace('\n', " "));
+            // An interruption is the user's doing, not an error: its line says what it is.
+            let prefix = if f.code == interrupt::EXIT_STATUS { "" } else { "error: " };
+            eprintln!("{prefix}{}", f.message.replace('\n', " "));
             ExitCode::from(f.code)
         }
     }

@@ -1,5 +1,6 @@
 //! `mrmps check` and `mrmps run`.
 
+use crate::interrupt::{self, Interrupt};
 use crate::json::{self, Value};
 use crate::progress::Progress;
 use crate::{Failure, viewer, vtk};
@@ -22,9 +23,9 @@ fn counts_line(c: &RoleCounts) -> String {
 }
 
 /// `mrmps check SCENE`.
-pub fn check(path: &Path, allow_large: bool) -> Result<(), Failure> {
+pub fn check(path: &Path, memory: &MemoryGuard) -> Result<(), Failure> {
     let scene = load(path)?;
-    check_memory(&scene, allow_large)?;
+    check_memory(&scene, memory)?;
     let particles = build::particles(&scene);
     let counts = RoleCounts::of(&particles);
     let p = MpsParams::from_scene(&scene);
@@ -197,8 +198,18 @@ pub struct RunOptions {
     pub force: bool,
     /// Simulated seconds between checkpoints (`DIR/checkpoint.mrmps`), if any.
     pub checkpoint_every: Option<f64>,
-    /// Build the particles even if they may not fit in memory.
+    /// The memory guard.
+    pub memory: MemoryGuard,
+}
+
+/// The memory guard: a scene whose particles would need more than the limit is refused before
+/// it is built, unless `allow_large`.
+#[derive(Clone, Copy, Debug)]
+pub struct MemoryGuard {
+    /// Build the particles even if they may not fit.
     pub allow_large: bool,
+    /// The memory the run may use, GiB (default: the machine's available memory).
+    pub limit_gib: Option<f64>,
 }
 
 /// Memory a run needs per particle, bytes: the components (about 90), the cell-sorted table
@@ -214,17 +225,24 @@ fn available_memory() -> f64 {
     kib.map_or(8.0 * 1024.0 * 1024.0 * 1024.0, |k| k * 1024.0)
 }
 
-/// Refuses a scene whose particles would not fit in the available memory, unless `allow`.
-fn check_memory(scene: &Scene, allow: bool) -> Result<(), Failure> {
+/// Refuses a scene whose particles would not fit in the memory the guard allows, unless it
+/// allows large scenes.
+fn check_memory(scene: &Scene, guard: &MemoryGuard) -> Result<(), Failure> {
+    if let Some(l) = guard.limit_gib
+        && !(l.is_finite() && l > 0.0)
+    {
+        return Err(Failure::input(format!("--memory-limit must be a size > 0 GiB (got {l})")));
+    }
     let need = scene.estimated_particles() * BYTES_PER_PARTICLE;
-    let have = available_memory();
-    if need > have && !allow {
+    let have = guard.limit_gib.map_or_else(available_memory, |l| l * 1073741824.0);
+    if need > have && !guard.allow_large {
         return Err(Failure::input(format!(
-            "scene {:?} would build about {:.3e} particles, needing about {:.1} GiB, more than the {:.1} GiB available; pass --allow-large to try anyway",
+            "scene {:?} would build about {:.3e} particles, needing about {:.1} GiB, more than the {:.1} GiB {}; pass --allow-large to try anyway",
             scene.name,
             scene.estimated_particles(),
             need / 1073741824.0,
-            have / 1073741824.0
+            have / 1073741824.0,
+            if guard.limit_gib.is_some() { "of --memory-limit" } else { "available" }
         )));
     }
     Ok(())
@@ -233,7 +251,7 @@ fn check_memory(scene: &Scene, allow: bool) -> Result<(), Failure> {
 /// `mrmps run SCENE --out DIR [options]`.
 pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let scene = load(path)?;
-    check_memory(&scene, opt.allow_large)?;
+    check_memory(&scene, &opt.memory)?;
     let text = fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read scene file: {e}", path.display())))?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;
@@ -273,8 +291,11 @@ fn check_options(opt: &RunOptions) -> Result<usize, Failure> {
     Ok(threads)
 }
 
-/// Steps `sim` to the end time, writing every output into `out`.
+/// Steps `sim` to the end time, writing every output into `out`. Ctrl-C or SIGTERM stops it
+/// at the end of the current step, with the outputs of that step, a checkpoint and the summary
+/// (`status: "interrupted"`) written, and exit status 130.
 fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+    let interrupt = Interrupt::install().map_err(Failure::run)?;
     let until = opt.until.unwrap_or(scene.end_time_s);
     let scene = scene.clone();
     let checkpoint_path = out.join("checkpoint.mrmps");
@@ -318,6 +339,7 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     let mut progress = Progress::new(particles, until);
     let start = Instant::now();
     let mut stopped = None;
+    let mut interrupted = None;
     // The run as the failed step left it, after a stop (its figures go into the summary).
     let mut failed = None;
     // A copy of the state in memory, every SNAPSHOT_STEPS steps: a run that stops is stepped
@@ -325,6 +347,11 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     let mut snapshot = sim.checkpoint(scene_text);
     // Stop at the first step that reaches `until` (within round-off).
     while sim.time() < until - 1e-12 {
+        // Here every output of the last step has been written.
+        if let Some(signal) = interrupt.received() {
+            interrupted = Some(signal);
+            break;
+        }
         if let Err(b) = sim.step() {
             stopped = Some(b.to_string());
             let good = last_good_step(&mut sim, &snapshot, b.step.saturating_sub(1), out, n0)?;
@@ -371,8 +398,9 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     if let Some(w) = &mut vtk {
         w.frame(sim.steps(), sim.time(), &rows, n0).map_err(vtk_fail)?;
     }
-    if opt.checkpoint_every.is_some() && stopped.is_none() {
-        // The final state, to continue the run further with a later --until.
+    if (opt.checkpoint_every.is_some() || interrupted.is_some()) && stopped.is_none() {
+        // The final state, to continue the run further with a later --until (or, after an
+        // interruption, to the end).
         write_atomic(&checkpoint_path, sim.checkpoint(scene_text)).map_err(ck_fail)?;
     }
     if let Some(v) = view {
@@ -387,11 +415,29 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     }
     let last = failed.as_ref().unwrap_or(&sim);
     let rate = particles as f64 * last.steps() as f64 / wall.max(1e-9);
-    let summary = summary_json(&scene, last, wall, rate, stopped.as_deref());
+    let status = match (&stopped, interrupted) {
+        (Some(msg), _) => Status::Stopped(msg.clone()),
+        (None, Some(signal)) => Status::Interrupted(format!("interrupted by {signal} at step {} (t = {:.6} s)", sim.steps(), sim.time())),
+        (None, None) => Status::Completed,
+    };
+    let summary = summary_json(&scene, last, wall, rate, &status);
     write_atomic(&out.join("summary.json"), json::to_string(&summary))
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", out.join("summary.json").display())))?;
-    if let Some(msg) = stopped {
-        return Err(Failure::run(format!("{msg} (outputs and a checkpoint of the last good step, {}, are in {})", sim.steps(), out.display())));
+    match status {
+        Status::Stopped(msg) => {
+            return Err(Failure::run(format!("{msg} (outputs and a checkpoint of the last good step, {}, are in {})", sim.steps(), out.display())));
+        }
+        Status::Interrupted(msg) => {
+            return Err(Failure {
+                message: format!(
+                    "{msg}: the outputs of that step and a checkpoint are in {0}; continue with: mrmps resume {1} --out DIR",
+                    out.display(),
+                    checkpoint_path.display()
+                ),
+                code: interrupt::EXIT_STATUS,
+            });
+        }
+        Status::Completed => {}
     }
     println!(
         "{}: {} particles ({} fluid), {} steps to t = {:.4} s in {:.1} s: {:.2} M particle-steps/s on {} threads -> {}",
@@ -444,15 +490,30 @@ fn particles_csv(rows: &[ParticleRow], n0: f64) -> String {
     s
 }
 
-fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, stopped: Option<&str>) -> Value {
+/// How a run ended, for the summary.
+enum Status {
+    Completed,
+    /// A health guard stopped it: the guard's message.
+    Stopped(String),
+    /// A signal stopped it at the end of a step: what happened.
+    Interrupted(String),
+}
+
+fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, status: &Status) -> Value {
+    let (status, message) = match status {
+        Status::Completed => ("completed", ""),
+        Status::Stopped(m) => ("stopped", m.as_str()),
+        Status::Interrupted(m) => ("interrupted", m.as_str()),
+    };
     let c = sim.counts();
-    let stats = sim.stats();
+    // Over the whole run, not the last step (a resumed run: since its checkpoint).
+    let stats = sim.extremes();
     let stages = sim.stage_seconds().into_iter().map(|(s, t)| (s.name().to_string(), Value::Num(t))).collect();
     let p = sim.params();
     Value::Obj(vec![
         ("scene".into(), Value::Str(scene.name.clone())),
-        ("status".into(), Value::Str(if stopped.is_some() { "stopped" } else { "completed" }.into())),
-        ("message".into(), Value::Str(stopped.unwrap_or("").into())),
+        ("status".into(), Value::Str(status.into())),
+        ("message".into(), Value::Str(message.into())),
         ("particles".into(), Value::Int(c.total() as u64)),
         ("fluid_particles".into(), Value::Int(c.fluid as u64)),
         ("wall_particles".into(), Value::Int(c.wall as u64)),
@@ -468,6 +529,7 @@ fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, stopped: 
         ("max_mach".into(), Value::Num(stats.max_speed / p.sound_speed)),
         ("min_n_over_n0".into(), Value::Num(stats.min_n_ratio)),
         ("max_n_over_n0".into(), Value::Num(stats.max_n_ratio)),
+        ("max_pressure_pa".into(), Value::Num(stats.max_pressure)),
         ("stage_s".into(), Value::Obj(stages)),
     ])
 }

@@ -40,26 +40,103 @@ fn steps_arg(args: &[String], default: u64) -> std::result::Result<u64, String> 
     Ok(steps)
 }
 
-/// `cargo xtask bench-mr`: `dam_break`, `dam_break_mr` and `dam_break_mr` without the coarse
-/// gradient correction (`gradient_correction: Off`, what it costs) for the same steps on 2
-/// threads, side by side in this process.
-pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
-    let steps = steps_arg(args, 1000)?;
-    let load = |name: &str| Scene::load(&crate::root().join("scenes").join(name)).map_err(|e| e.to_string());
-    let (sr, mr) = (load("dam_break.ron")?, load("dam_break_mr.ron")?);
-    let mut mr_off = mr.clone();
-    mr_off.numerics.gradient_correction = mrmps_engine::scene::GradientCorrection::Off;
-    println!("dam_break vs dam_break_mr, {steps} steps after 50 warm-up steps, 2 threads, release build");
-    let results = [("dam_break", measure(&sr, 2, steps)?), ("dam_break_mr", measure(&mr, 2, steps)?), ("mr, no corr.", measure(&mr_off, 2, steps)?)];
-    println!("{:>14} {:>10} {:>10} {:>22}", "scene", "particles", "wall [s]", "particle-steps/s");
-    for (name, r) in &results {
-        println!("{:>14} {:>10} {:>10.2} {:>22.3e}", name, r.particles, r.wall, r.particles as f64 * r.steps as f64 / r.wall);
+/// A whole run: wall time of the stepping, steps, particles and seconds per stage.
+struct WholeRun {
+    wall: f64,
+    steps: u64,
+    particles: usize,
+    stages: Vec<(&'static str, f64)>,
+}
+
+/// Runs `scene` from its start to `until` on `threads` threads (the build and the initial state
+/// not timed: they are the same work in both resolutions and a small part of a run).
+fn whole_run(scene: &Scene, threads: usize, until: f64) -> std::result::Result<WholeRun, String> {
+    let mut sim = Simulation::new(scene, threads)?;
+    let start = Instant::now();
+    while sim.time() < until - 1e-12 {
+        sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
     }
-    println!("wall-time saving of dam_break_mr: {:.1} %", 100.0 * (1.0 - results[1].1.wall / results[0].1.wall));
-    println!("wall-time saving without the coarse gradient correction: {:.1} %", 100.0 * (1.0 - results[2].1.wall / results[0].1.wall));
-    println!("\nseconds per stage:{:>13} {:>12} {:>12}", "dam_break", "dam_break_mr", "no corr.");
-    for (k, (stage, t_sr)) in results[0].1.stages.iter().enumerate() {
-        println!("{:>20} {:>10.3} {:>12.3} {:>12.3}", stage, t_sr, results[1].1.stages[k].1, results[2].1.stages[k].1);
+    let wall = start.elapsed().as_secs_f64();
+    let stages = sim.stage_seconds().iter().map(|(s, t)| (s.name(), *t)).collect();
+    Ok(WholeRun { wall, steps: sim.steps(), particles: sim.counts().total(), stages })
+}
+
+/// `cargo xtask bench-mr [--repeat N] [--only TEXT]`: the whole paper cases, single against
+/// multi-resolution, in this process on 2 threads: the dam break to 0.3 s (`dam_break` against
+/// `dam_break_mr`, and `dam_break_mr` without the coarse gradient correction, what it costs) and
+/// the landslide to 2.5 s (`landslide` against `landslide_mr`). Every scene runs N times (default
+/// 2), the rounds one after the other so that a slow spell of the shared machine hits all of
+/// them; the table gives each run's wall time, the better of them and its ratio to the
+/// single-resolution run's better one, then the seconds per stage of each scene's better run.
+pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
+    let (mut repeat, mut only) = (2usize, None::<String>);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--repeat" => repeat = it.next().and_then(|s| s.parse().ok()).filter(|n| *n > 0).ok_or("--repeat takes a number >= 1")?,
+            "--only" => only = Some(it.next().ok_or("--only takes a text")?.clone()),
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    let load = |name: &str| Scene::load(&crate::root().join("scenes").join(name)).map_err(|e| e.to_string());
+    let mut mr_off = load("dam_break_mr.ron")?;
+    mr_off.numerics.gradient_correction = mrmps_engine::scene::GradientCorrection::Off;
+    // (case, until s, single-resolution scene, multi-resolution variants)
+    let cases: Vec<(&str, f64, (String, Scene), Vec<(String, Scene)>)> = vec![
+        (
+            "dam break to 0.3 s",
+            0.3,
+            ("dam_break".into(), load("dam_break.ron")?),
+            vec![("dam_break_mr".into(), load("dam_break_mr.ron")?), ("dam_break_mr, correction Off".into(), mr_off)],
+        ),
+        ("landslide to 2.5 s", 2.5, ("landslide".into(), load("landslide.ron")?), vec![("landslide_mr".into(), load("landslide_mr.ron")?)]),
+    ];
+    let cases: Vec<_> = cases.into_iter().filter(|c| only.as_ref().is_none_or(|o| c.0.contains(o.as_str()))).collect();
+    println!("whole runs, single against multi-resolution, 2 threads, release build, {repeat} rounds");
+    // results[case][scene][round]
+    let mut results: Vec<Vec<Vec<WholeRun>>> = cases.iter().map(|c| (0..=c.3.len()).map(|_| Vec::new()).collect()).collect();
+    for _ in 0..repeat {
+        for (k, (_, until, sr, mrs)) in cases.iter().enumerate() {
+            for (j, (_, scene)) in std::iter::once(sr).chain(mrs.iter()).enumerate() {
+                results[k][j].push(whole_run(scene, 2, *until)?);
+            }
+        }
+    }
+    let walls = |runs: &[WholeRun]| runs.iter().map(|r| format!("{:.2}", r.wall)).collect::<Vec<_>>().join(" / ");
+    println!("\n{:<20} {:<30} {:>9} {:>7} {:>22} {:>8} {:>8}", "case", "scene", "particles", "steps", "wall [s] per round", "best", "vs SR");
+    for (k, (case, _, sr, mrs)) in cases.iter().enumerate() {
+        let sr_best = results[k][0].iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
+        for (j, (name, _)) in std::iter::once(sr).chain(mrs.iter()).enumerate() {
+            let runs = &results[k][j];
+            let b = runs.iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
+            println!(
+                "{:<20} {:<30} {:>9} {:>7} {:>22} {:>8.2} {:>7.2}x",
+                if j == 0 { *case } else { "" },
+                name,
+                runs[0].particles,
+                runs[0].steps,
+                walls(runs),
+                b,
+                b / sr_best
+            );
+        }
+    }
+    println!("\nseconds per stage of each scene's better run:");
+    for (k, (case, _, sr, mrs)) in cases.iter().enumerate() {
+        let names: Vec<&String> = std::iter::once(&sr.0).chain(mrs.iter().map(|m| &m.0)).collect();
+        let bests: Vec<&WholeRun> = results[k].iter().map(|runs| runs.iter().min_by(|a, b| a.wall.total_cmp(&b.wall)).unwrap()).collect();
+        print!("{case:<20} {:>18}", "stage");
+        for n in &names {
+            print!(" {:>30}", n);
+        }
+        println!();
+        for (i, (stage, _)) in bests[0].stages.iter().enumerate() {
+            print!("{:<20} {stage:>18}", "");
+            for b in &bests {
+                print!(" {:>30.3}", b.stages[i].1);
+            }
+            println!();
+        }
     }
     Ok(())
 }

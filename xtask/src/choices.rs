@@ -23,8 +23,8 @@ fn still_water(scene: &Scene) -> String {
 
 fn dam_break(scene: &Scene, mm: &[(f64, f64)]) -> String {
     match front_series(scene, 2) {
-        Ok((front, ..)) => match rms_against(&front_dimensionless(&front, A, G), mm, T_MAX) {
-            Ok((rms, _)) => format!("front RMS vs Martin & Moyce {rms:.3}"),
+        Ok((front, steps, _, wall)) => match rms_against(&front_dimensionless(&front, A, G), mm, T_MAX) {
+            Ok((rms, _)) => format!("front RMS vs Martin & Moyce {rms:.3}, {steps} steps in {wall:.1} s"),
             Err(e) => e,
         },
         Err(e) => format!("stopped: {e}"),

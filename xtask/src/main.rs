@@ -2,8 +2,9 @@
 //!
 //! - `bench [--steps N]`: the paper-resolution dam break for N steps (default 3000) on 1 and on
 //!   2 threads, side by side in this process: particle-steps per second and the per-stage split.
-//! - `bench-mr [--steps N]`: `dam_break` and `dam_break_mr` for the same N steps (default 1000)
-//!   side by side: both particle-steps-per-second figures, the wall-time saving, stage times.
+//! - `bench-mr [--repeat N] [--only TEXT]`: the whole dam break to 0.3 s and the whole
+//!   landslide to 2.5 s, single against multi-resolution (and each MR option), N rounds
+//!   (default 2) in this process: wall times, the better run's ratio MR/SR, stage times.
 //! - `validate`: the dam-break surge front at the paper resolution and at 2x and 4x coarser
 //!   spacing against Martin & Moyce (1952) and Koshizuka & Oka (1996): RMS of `Z` for
 //!   `T <= 3`. Writes the paper-resolution front to `docs/validation/dam_break_front.csv`.
@@ -47,7 +48,7 @@ fn main() -> ExitCode {
         Some("rerun-overhead") => overhead::run(&args[1..]),
         Some("report") => report::run(&args[1..]),
         Some("stress") => stress::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--steps N] | validate | choices | landslide | extended-tank | rerun-overhead | report | stress>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank | rerun-overhead | report | stress>"
             .to_string()),
     };
     match result {

@@ -5,49 +5,36 @@
 //!   wave gauges within one spacing, no particle out (the still-water bounds of issue 2), with
 //!   the largest speed after 1 s and the fluid momentum;
 //! - the paper dam break to t = 1.5 s (the impact on the far wall, the jet, its plunge and the
-//!   sloshing back), in a tank four times as high as the paper's (whose walls the jet tops at
-//!   about 0.4 s; it climbs to 0.9 m): completes with every health guard on (no non-finite value, no particle out of the
-//!   domain or through a wall, none faster than sound or crushed) and keeps its particles;
-//! - multi-resolution dam breaks to 0.4 s (past the impact), in the same taller tank: `alpha` =
+//!   sloshing back), in a tank four times as high as the paper's (whose walls the jet tops);
+//! - multi-resolution dam breaks to 0.4 s (past the impact), in a tank twice as high: `alpha` =
 //!   3 and 4, three levels (1, 2, 4), a coarse region up to the free surface, and a coarse
-//!   region at the front that is carried into the splash on the far wall: complete with the
-//!   guards on;
-//! - the landslide to 2.5 s: completes and the slide ends at rest with its tip on the toe.
-//!
+//!   region at the front that is carried into the splash on the far wall;
+//! - the landslide to 2.5 s, which must also end with the slide at rest, its tip on the toe;
 //! - the Courant limit: the dam break at the largest Courant number `check` accepts
-//!   (`scene::MAX_COURANT`, 0.7) completes 0.3 s, and a larger one is refused naming the field.
+//!   (`scene::MAX_COURANT`, 0.7) to 0.3 s, and a larger one is refused naming the field.
+//!
+//! Each run holds the hard-case bounds of `validation::HardRun::check` (the same as
+//! `tests/hard_cases.rs`): it completes with every health guard on (no non-finite value, no
+//! particle out of the domain or through a wall, none faster than sound or crushed), no fluid
+//! particle is outside the tank at the end, and in no step is a fluid particle faster than
+//! `validation::HARD_MAX_MACH` times the sound speed or compressed beyond
+//! `validation::HARD_MAX_N_RATIO`; the line gives those figures and the highest the water got.
 //!
 //! A sound speed too low for stability is rejected by `check` (unit tests in `scene.rs`); it is
 //! not a run. `--only TEXT` runs the cases whose name
 //! contains TEXT.
 
-use mrmps_engine::Simulation;
 use mrmps_engine::build;
-use mrmps_engine::components::Role;
 use mrmps_engine::scene::{MAX_COURANT, Motion, Scene};
 use mrmps_engine::validation;
 
-/// Runs `scene` to `until` with every guard on; returns (particles, steps, wall s, error, the
-/// lowest moving-body particle's height at the end).
-fn complete(scene: &Scene, until: f64) -> (usize, u64, f64, Option<String>, f64) {
-    if let Err(e) = scene.validate() {
-        return (0, 0, 0.0, Some(e.to_string()), f64::NAN);
-    }
-    let mut sim = match Simulation::new(scene, 2) {
-        Ok(s) => s,
-        Err(e) => return (0, 0, 0.0, Some(e), f64::NAN),
-    };
-    let start = std::time::Instant::now();
-    while sim.time() < until - 1e-12 {
-        if let Err(b) = sim.step() {
-            return (sim.counts().total(), sim.steps(), start.elapsed().as_secs_f64(), Some(b.to_string()), f64::NAN);
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let rows = sim.particle_rows();
-    let lowest = rows.iter().filter(|r| matches!(r.role, Role::MovingWall | Role::MovingGhost)).map(|r| r.position.y).fold(f64::INFINITY, f64::min);
-    let kept = rows.len() == sim.counts().total();
-    (sim.counts().total(), sim.steps(), wall, (!kept).then(|| "particle count changed".to_string()), lowest)
+/// Runs `scene` to `until` with every guard on ([`validation::hard_run`] on 2 threads) and holds
+/// it to the hard-case bounds (`HardRun::check`); returns the run and what is out of bounds.
+fn complete(scene: &Scene, until: f64) -> Result<(validation::HardRun, Option<String>), String> {
+    scene.validate().map_err(|e| e.to_string())?;
+    let run = validation::hard_run(scene, 2, until)?;
+    let bad = run.check(validation::HARD_MAX_MACH, validation::HARD_MAX_N_RATIO).err();
+    Ok((run, bad))
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
@@ -99,43 +86,50 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let mut db = load("dam_break.ron")?;
     db.tank.height_m *= 4.0;
     if wanted("dam break to 1.5 s") {
-        let (n, steps, wall, err, _) = complete(&db, 1.5);
-        report(
-            "dam break to 1.5 s",
-            err.is_none(),
-            format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
-        );
+        match complete(&db, 1.5) {
+            Ok((r, bad)) => {
+                report("dam break to 1.5 s", bad.is_none(), format!("{}{}", r.figures(), bad.map_or(String::new(), |e| format!(": {e}"))))
+            }
+            Err(e) => report("dam break to 1.5 s", false, e),
+        }
     }
     // Multi-resolution variants to 0.4 s (the column is 80 x 160 fine spacings).
     let mut mr = load("dam_break_mr.ron")?;
     mr.tank.height_m *= 2.0;
     let layouts = validation::hard_dam_break_layouts(&mr, 80, 160);
     for s in layouts.iter().filter(|s| wanted(&format!("multi-resolution dam break to 0.4 s, {}", s.name))) {
-        let (n, steps, wall, err, _) = complete(s, 0.4);
-        report(
-            &format!("multi-resolution dam break to 0.4 s, {}", s.name),
-            err.is_none(),
-            format!("{n} particles, {steps} steps, {wall:.0} s{}", err.map_or(String::new(), |e| format!(": {e}"))),
-        );
+        let case = format!("multi-resolution dam break to 0.4 s, {}", s.name);
+        match complete(s, 0.4) {
+            Ok((r, bad)) => report(&case, bad.is_none(), format!("{}{}", r.figures(), bad.map_or(String::new(), |e| format!(": {e}")))),
+            Err(e) => report(&case, false, e),
+        }
     }
     // The landslide to 2.5 s: the slide stops with its tip on the toe.
     for name in ["landslide.ron", "landslide_mr.ron"].into_iter().filter(|n| wanted(&format!("landslide to 2.5 s ({n})"))) {
         let s = load(name)?;
-        let (n, steps, wall, err, lowest) = complete(&s, s.end_time_s);
+        let case = format!("landslide to 2.5 s ({name})");
+        let (r, bad) = match complete(&s, s.end_time_s) {
+            Ok(v) => v,
+            Err(e) => {
+                report(&case, false, e);
+                continue;
+            }
+        };
         // Where the body's lowest particle started, from the build, and how far it should drop.
         let start = build::body_particles(&s).iter().map(|(p, _)| p.position.0.y).fold(f64::INFINITY, f64::min);
         let stop = match s.bodies.first().map(|b| b.motion) {
             Some(Motion::Landslide(m)) => m.stop_drop_m,
             _ => f64::NAN,
         };
-        let drop = start - lowest;
-        let ok = err.is_none() && (drop - stop).abs() < 1e-9;
+        let drop = start - r.lowest_body_m;
+        let ok = bad.is_none() && (drop - stop).abs() < 1e-9;
         report(
-            &format!("landslide to 2.5 s ({name})"),
+            &case,
             ok,
             format!(
-                "{n} particles, {steps} steps, {wall:.0} s, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}",
-                err.map_or(String::new(), |e| format!(": {e}"))
+                "{}, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}",
+                r.figures(),
+                bad.map_or(String::new(), |e| format!(": {e}"))
             ),
         );
     }
@@ -144,21 +138,27 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if wanted("Courant number at the limit") {
         let mut at = load("dam_break.ron")?;
         at.numerics.courant = MAX_COURANT;
-        let (n, steps, wall, err, _) = complete(&at, 0.3);
         let mut above = at.clone();
         above.numerics.courant = MAX_COURANT + 0.05;
         let refused = above.validate().err().map(|e| e.to_string());
-        let ok = err.is_none() && refused.as_ref().is_some_and(|e| e.contains("numerics.courant"));
-        report(
-            &format!("Courant number at the limit ({MAX_COURANT}), dam break to 0.3 s"),
-            ok,
-            format!(
-                "{n} particles, {steps} steps, {wall:.0} s{}; Cr = {:.2} refused: {}",
-                err.map_or(String::new(), |e| format!(": {e}")),
-                MAX_COURANT + 0.05,
-                refused.unwrap_or_else(|| "NOT refused".into())
-            ),
-        );
+        let case = format!("Courant number at the limit ({MAX_COURANT}), dam break to 0.3 s");
+        match complete(&at, 0.3) {
+            Ok((r, bad)) => {
+                let ok = bad.is_none() && refused.as_ref().is_some_and(|e| e.contains("numerics.courant"));
+                report(
+                    &case,
+                    ok,
+                    format!(
+                        "{}{}; Cr = {:.2} refused: {}",
+                        r.figures(),
+                        bad.map_or(String::new(), |e| format!(": {e}")),
+                        MAX_COURANT + 0.05,
+                        refused.unwrap_or_else(|| "NOT refused".into())
+                    ),
+                );
+            }
+            Err(e) => report(&case, false, e),
+        }
     }
     if failed.is_empty() { Ok(()) } else { Err(format!("{} case(s) out of bounds: {}", failed.len(), failed.join("; "))) }
 }

@@ -1,7 +1,7 @@
 //! `cargo xtask validate`: the dam-break front against the published experiments.
 
 use mrmps_engine::scene::Scene;
-use mrmps_engine::validation::{first_probe_series, front_dimensionless, read_xy_csv, rms_against};
+use mrmps_engine::validation::{first_probe_series, front_dimensionless, interpolate, read_xy_csv, rms_against};
 use std::fmt::Write as _;
 
 /// Water column width `a`, m (METHOD.md sec. 3).
@@ -21,6 +21,15 @@ pub fn front_series(scene: &Scene, threads: usize) -> Result<FrontRun, String> {
     Ok((r.series, r.steps, r.particles, r.wall_s))
 }
 
+/// Smallest and largest lead `Z_sim - Z_data` of the simulated front over the data points with
+/// `from <= T <= T_MAX`.
+fn lead_range(sim: &[(f64, f64)], data: &[(f64, f64)], from: f64) -> (f64, f64) {
+    data.iter()
+        .filter(|(t, _)| (from..=T_MAX).contains(t))
+        .filter_map(|&(t, z)| interpolate(sim, t).map(|zs| zs - z))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)))
+}
+
 pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
@@ -30,7 +39,10 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let mm = read("martin_moyce_1952_n2_2_front.csv")?;
     let ko = read("koshizuka_oka_1996_front_experiment.csv")?;
     println!("dam break surge front, RMS of Z = x/a over the data points with T <= {T_MAX}");
-    println!("{:>10} {:>10} {:>8} {:>9} {:>14} {:>14}", "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O");
+    println!(
+        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22}",
+        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "Z lead on M&M, T>=0.8"
+    );
     for factor in [4.0, 2.0, 1.0] {
         let mut s = scene.clone();
         s.numerics.spacing_m *= factor;
@@ -39,7 +51,20 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let zt = front_dimensionless(&front, A, G);
         let (rm, nm) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, nk) = rms_against(&zt, &ko, T_MAX)?;
-        println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2})", s.numerics.spacing_m * 1e3, particles, steps, wall, rm, nm, rk, nk);
+        let (lo, hi) = lead_range(&zt, &mm, 0.8);
+        println!(
+            "{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2}) {:>13.3} to {:.3}",
+            s.numerics.spacing_m * 1e3,
+            particles,
+            steps,
+            wall,
+            rm,
+            nm,
+            rk,
+            nk,
+            lo,
+            hi
+        );
         if factor == 1.0 {
             let mut csv = String::from("t_s,x_m,T,Z\n");
             for ((t, x), (tt, z)) in front.iter().zip(&zt) {

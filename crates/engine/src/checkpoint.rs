@@ -7,13 +7,19 @@
 //! with the scene's text, so that it is all `mrmps resume` needs:
 //!
 //! ```text
-//! "MRMPSCK1"  u32 version (1)  u64 len + scene RON (UTF-8)
+//! "MRMPSCK1"  u32 version (2)  u64 len + scene RON (UTF-8)
 //! f64 time  f64 dt  u64 step  f64 probes.next_due  u64 channels, u64 next_profile each
 //! u64 particles, then per particle: f64 x, y, u, v, p, n; u8 free_surface, level, role
+//! u64 CRC-64/XZ of every byte before it
 //! ```
 //!
 //! Pressure, `n` and the free-surface flag are stored too, so that the outputs of a resumed run
 //! at its first frame equal those of the uninterrupted one.
+//!
+//! The checksum (version 2) makes a damaged file fail to resume instead of continuing from an
+//! altered state: a CRC detects every change of one byte, and every burst of up to 64 bits, for
+//! certain, and other damage with probability `1 - 2^-64`. Version 1 files (no checksum) are
+//! still read.
 
 use crate::Simulation;
 use crate::components::{FreeSurface, Level, NumberDensity, Position, Pressure, Role, Velocity};
@@ -23,7 +29,33 @@ use crate::scene::Scene;
 use glam::DVec2;
 
 const MAGIC: &[u8; 8] = b"MRMPSCK1";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
+
+/// CRC-64/XZ (ECMA-182 polynomial, reflected, as `xz` uses): table of the byte-wise update.
+const CRC64_TABLE: [u64; 256] = {
+    let mut table = [0u64; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u64;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 == 1 { (c >> 1) ^ 0xC96C_5795_D787_0F42 } else { c >> 1 };
+            k += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+};
+
+/// CRC-64/XZ of `bytes` (check value of `b"123456789"`: `0x995DC9BBDF1939FA`).
+fn crc64(bytes: &[u8]) -> u64 {
+    let mut c = !0u64;
+    for &b in bytes {
+        c = CRC64_TABLE[((c ^ b as u64) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
+}
 
 struct Reader<'a> {
     bytes: &'a [u8],
@@ -78,21 +110,38 @@ impl Simulation {
             }
             out.extend_from_slice(&[u8::from(r.free_surface), r.level, r.role.code()]);
         }
+        let sum = crc64(&out);
+        out.extend_from_slice(&sum.to_le_bytes());
         out
     }
 
     /// A simulation continued from checkpoint bytes, with its scene and the scene's text. Fails
-    /// with a one-line reason on a file that is not a checkpoint, is truncated, or does not
-    /// match its scene.
+    /// with a one-line reason on a file that is not a checkpoint, is damaged (its checksum does
+    /// not match), is truncated, or does not match its scene.
     pub fn resume(bytes: &[u8], threads: usize) -> Result<(Scene, String, Simulation), String> {
         let mut r = Reader { bytes, at: 0 };
         if r.take(8).ok() != Some(MAGIC.as_slice()) {
             return Err("not an mrmps checkpoint".into());
         }
         let version = r.u32()?;
-        if version != VERSION {
-            return Err(format!("checkpoint version {version}, this mrmps reads version {VERSION}"));
+        if version != VERSION && version != 1 {
+            return Err(format!("checkpoint version {version}, this mrmps reads versions 1 and {VERSION}"));
         }
+        // Version 2 ends with the checksum of everything before it: checked before any field
+        // is read, so that no damaged value is ever used.
+        let bytes = if version == VERSION {
+            let Some(body_len) = bytes.len().checked_sub(8).filter(|&l| l >= r.at) else {
+                return Err("checkpoint is truncated".into());
+            };
+            let (body, sum) = bytes.split_at(body_len);
+            if crc64(body) != u64::from_le_bytes(sum.try_into().unwrap()) {
+                return Err("checkpoint is damaged or truncated: its checksum does not match its contents".into());
+            }
+            body
+        } else {
+            bytes
+        };
+        let mut r = Reader { bytes, at: r.at };
         let len = r.u64()? as usize;
         let text = std::str::from_utf8(r.take(len)?).map_err(|_| "checkpoint scene is not UTF-8")?.to_string();
         let scene = Scene::from_ron(&text).map_err(|e| format!("checkpoint scene: {e}"))?;
@@ -175,8 +224,49 @@ mod tests {
         assert!(Simulation::resume(&bytes[..bytes.len() - 3], 1).err().unwrap().contains("truncated"));
         let mut longer = bytes.clone();
         longer.push(0);
-        assert!(Simulation::resume(&longer, 1).err().unwrap().contains("trailing"));
+        assert!(Simulation::resume(&longer, 1).err().unwrap().contains("checksum"));
         assert!(Simulation::resume(&bytes, 1).is_ok());
+    }
+
+    #[test]
+    fn crc64_is_the_xz_checksum() {
+        // The standard check value of CRC-64/XZ.
+        assert_eq!(crc64(b"123456789"), 0x995D_C9BB_DF19_39FA);
+        assert_eq!(crc64(b""), 0);
+    }
+
+    #[test]
+    fn a_changed_byte_anywhere_is_refused() {
+        // Every byte of the file, changed in one bit or replaced outright, is caught: by the
+        // magic or the version where it lands there, by the checksum everywhere else (a CRC
+        // detects any change confined to 64 consecutive bits).
+        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let bytes = sim.checkpoint(crate::scene::tests_support::SMALL);
+        let mut refused = 0;
+        for at in (0..bytes.len()).step_by(bytes.len() / 97) {
+            for change in [0x01u8, 0x80, 0xFF] {
+                let mut bad = bytes.clone();
+                bad[at] ^= change;
+                let e = Simulation::resume(&bad, 1).err().unwrap_or_else(|| panic!("byte {at} ^ {change:#x} accepted"));
+                assert!(e.contains("checksum") || e.contains("not an mrmps") || e.contains("version"), "byte {at}: {e}");
+                refused += 1;
+            }
+        }
+        assert!(refused > 250);
+    }
+
+    #[test]
+    fn version_1_files_without_a_checksum_are_still_read() {
+        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let v2 = sim.checkpoint(crate::scene::tests_support::SMALL);
+        let mut v1 = v2[..v2.len() - 8].to_vec();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let (_, _, mut resumed) = Simulation::resume(&v1, 1).unwrap();
+        assert_eq!(resumed.checkpoint(crate::scene::tests_support::SMALL), v2);
     }
 
     #[test]

@@ -20,6 +20,39 @@ pub struct StepStats {
     pub max_pressure: f64,
 }
 
+/// Extremes of the health numbers over every step this simulation has taken (a resumed run:
+/// since its checkpoint), so that a summary reports the run's worst moment, not its last step.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct RunExtremes {
+    /// Largest fluid speed of any step, m/s.
+    pub max_speed: f64,
+    /// Smallest `n*/n0` of a fluid particle in any step.
+    pub min_n_ratio: f64,
+    /// Largest `n*/n0` of a fluid particle in any step.
+    pub max_n_ratio: f64,
+    /// Largest fluid pressure of any step, Pa.
+    pub max_pressure: f64,
+}
+
+impl Default for RunExtremes {
+    /// No step yet: the identities of max and min.
+    fn default() -> Self {
+        Self { max_speed: 0.0, min_n_ratio: f64::INFINITY, max_n_ratio: 0.0, max_pressure: 0.0 }
+    }
+}
+
+impl RunExtremes {
+    /// Takes one step's numbers in (a NaN is kept, so that a run that went bad says so).
+    pub fn absorb(&mut self, s: &StepStats) {
+        let max = |a: f64, b: f64| if b.is_nan() || b > a { b } else { a };
+        let min = |a: f64, b: f64| if b.is_nan() || b < a { b } else { a };
+        self.max_speed = max(self.max_speed, s.max_speed);
+        self.min_n_ratio = min(self.min_n_ratio, s.min_n_ratio);
+        self.max_n_ratio = max(self.max_n_ratio, s.max_n_ratio);
+        self.max_pressure = max(self.max_pressure, s.max_pressure);
+    }
+}
+
 /// Why a run had to stop.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Blowup {
@@ -46,8 +79,15 @@ impl fmt::Display for Blowup {
 pub struct Health(pub Option<Blowup>);
 
 /// Advances the clock and picks the next time step from the largest fluid speed.
-pub fn advance_clock(params: Res<MpsParams>, table: Res<ParticleTable>, mut clock: ResMut<SimClock>, mut stats: ResMut<StepStats>) {
+pub fn advance_clock(
+    params: Res<MpsParams>,
+    table: Res<ParticleTable>,
+    mut clock: ResMut<SimClock>,
+    mut stats: ResMut<StepStats>,
+    mut extremes: ResMut<RunExtremes>,
+) {
     *stats = measure(&table, &params);
+    extremes.absorb(&stats);
     clock.time += clock.dt;
     clock.step += 1;
     if stats.max_speed.is_finite() {
@@ -110,12 +150,14 @@ pub fn check_health(
     });
     if let Some(i) = bad {
         let (x, u) = (table.pos[i], table.vel[i]);
-        let (field, what) = if !x.is_finite() {
-            ("position", format!("is not finite ({x})"))
+        // A non-finite value spreads down the step (pressure -> velocity -> position): the
+        // message names the first field of that chain that went bad, where it started.
+        let (field, what) = if !table.p[i].is_finite() {
+            ("pressure", format!("is not finite ({})", table.p[i]))
         } else if !u.is_finite() {
             ("velocity", format!("is not finite ({u})"))
-        } else if !table.p[i].is_finite() {
-            ("pressure", format!("is not finite ({})", table.p[i]))
+        } else if !x.is_finite() {
+            ("position", format!("is not finite ({x})"))
         } else if !domain.contains(x) {
             (
                 "position",
@@ -144,7 +186,9 @@ mod tests {
     use crate::scene::{Scene, tests_support::SMALL};
 
     #[test]
-    fn a_non_finite_velocity_stops_the_run_naming_step_particle_and_field() {
+    fn a_non_finite_velocity_stops_the_run_naming_step_particle_and_velocity() {
+        // The NaN velocity also makes the position NaN when the step moves the particle: the
+        // message names the velocity, where the chain started.
         let scene = Scene::from_ron(SMALL).unwrap();
         let mut sim = Simulation::new(&scene, 1).unwrap();
         sim.step().unwrap();
@@ -156,9 +200,51 @@ mod tests {
         let b = sim.step().unwrap_err();
         assert_eq!(b.step, 2);
         assert_eq!(b.particle, id);
-        assert_eq!(b.field, "position");
+        assert_eq!(b.field, "velocity");
         let msg = b.to_string();
-        assert!(msg.contains("step 2") && msg.contains("not finite"), "{msg}");
+        assert!(msg.contains("step 2") && msg.contains("velocity: is not finite"), "{msg}");
+        // The position did go bad too.
+        let t = sim.world().resource::<crate::neighbours::ParticleTable>();
+        assert!(t.entity.iter().zip(&t.pos).any(|(e, x)| e.index_u32() == id && !x.is_finite()));
+    }
+
+    #[test]
+    fn run_extremes_are_the_extremes_over_every_step_not_the_last() {
+        // The water block of SMALL falls and spreads: its largest speed grows and its n/n0
+        // varies from step to step. The run's extremes must equal the extremes of the steps'.
+        let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
+        let (mut speed, mut n_min, mut n_max, mut p_max) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
+        for _ in 0..60 {
+            sim.step().unwrap();
+            let s = sim.stats();
+            (speed, n_min, n_max, p_max) = (speed.max(s.max_speed), n_min.min(s.min_n_ratio), n_max.max(s.max_n_ratio), p_max.max(s.max_pressure));
+        }
+        let e = sim.extremes();
+        assert_eq!((e.max_speed, e.min_n_ratio, e.max_n_ratio, e.max_pressure), (speed, n_min, n_max, p_max));
+        // And they are not simply the last step's.
+        let last = sim.stats();
+        assert!(e.max_n_ratio > last.max_n_ratio || e.min_n_ratio < last.min_n_ratio || e.max_pressure > last.max_pressure, "{e:?} vs {last:?}");
+    }
+
+    #[test]
+    fn a_particle_faster_than_sound_stops_the_run_naming_velocity() {
+        use bevy_ecs::system::RunSystemOnce;
+        let scene = Scene::from_ron(SMALL).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let c = sim.params().sound_speed;
+        let w = sim.world_mut();
+        let i = {
+            let mut t = w.resource_mut::<crate::neighbours::ParticleTable>();
+            let i = (0..t.len()).find(|&i| t.role[i] == Role::Fluid).unwrap();
+            t.vel[i] = glam::DVec2::new(0.0, -1.01 * c);
+            i
+        };
+        w.run_system_once(super::check_health).unwrap();
+        let b = w.resource::<super::Health>().0.clone().expect("not stopped");
+        assert_eq!(b.field, "velocity");
+        assert_eq!(b.particle, w.resource::<crate::neighbours::ParticleTable>().entity[i].index_u32());
+        assert!(b.what.contains("exceeds the sound speed"), "{b}");
     }
 
     #[test]

@@ -75,10 +75,22 @@ mod tests {
     }
 
     #[test]
-    fn n0_grows_with_the_kernel_ratio() {
-        let a = lattice_constants(2.0).n0;
-        let b = lattice_constants(3.0).n0;
-        let c = lattice_constants(4.0).n0;
-        assert!(a < b && b < c);
+    fn n0_and_lambda_for_wider_kernels_are_the_exact_lattice_sums() {
+        // Written out ring by ring (distance^2 and how many lattice points have it), each
+        // ring counted only where it lies strictly inside re. Bound: round-off (1e-13).
+        // re = 2.1 l0 takes in the ring at 2 l0, which re = 2 l0 gives weight 0.
+        let rings: &[(f64, &[(f64, f64)])] = &[
+            (2.1, &[(1.0, 4.0), (2.0, 4.0), (4.0, 4.0)]),
+            (3.0, &[(1.0, 4.0), (2.0, 4.0), (4.0, 4.0), (5.0, 8.0), (8.0, 4.0)]),
+            (4.0, &[(1.0, 4.0), (2.0, 4.0), (4.0, 4.0), (5.0, 8.0), (8.0, 4.0), (9.0, 4.0), (10.0, 8.0), (13.0, 8.0)]),
+        ];
+        for &(ratio, ring) in rings {
+            let w = |r2: f64| (1.0 - r2.sqrt() / ratio).powi(3);
+            let n0: f64 = ring.iter().map(|&(r2, k)| k * w(r2)).sum();
+            let lambda = ring.iter().map(|&(r2, k)| k * r2 * w(r2)).sum::<f64>() / n0;
+            let c = lattice_constants(ratio);
+            assert!((c.n0 - n0).abs() < 1e-13, "ratio {ratio}: n0 = {} vs {n0}", c.n0);
+            assert!((c.lambda_over_l0_sq - lambda).abs() < 1e-13, "ratio {ratio}: lambda = {} vs {lambda}", c.lambda_over_l0_sq);
+        }
     }
 }

@@ -62,8 +62,13 @@ mod tests {
     /// Lattice points around the origin within `re` of it, with jitter `jitter * l0` from a
     /// fixed pseudo-random sequence.
     fn neighbourhood(l0: f64, ratio: f64, jitter: f64, centre: DVec2) -> Vec<DVec2> {
+        jittered_neighbourhood(l0, ratio, jitter, centre, 0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// [`neighbourhood`] with the jitter drawn from the sequence started at `seed` (not 0).
+    fn jittered_neighbourhood(l0: f64, ratio: f64, jitter: f64, centre: DVec2, seed: u64) -> Vec<DVec2> {
         let reach = ratio.ceil() as i64 + 1;
-        let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut seed = seed;
         let mut rnd = move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
@@ -114,17 +119,34 @@ mod tests {
     }
 
     #[test]
-    fn gradient_of_a_linear_field_on_a_jittered_lattice_is_within_bound() {
-        // Eq. 4 is not first-order consistent on an irregular cloud: its error grows with the
-        // disorder. Bound: with +-5 % of l0 jitter the error measured here is 2-4 % at re = 2 l0;
-        // 10 % leaves room while still failing for a wrong prefactor or sign.
+    fn gradient_error_on_a_jittered_lattice_is_first_order_in_the_jitter() {
+        // Eq. 4 is not first-order consistent on an irregular cloud: for a linear field its
+        // relative error is proportional to the disorder (the sums of r (x) r w / r^2 that
+        // should be n0/d I move by O(jitter)). Over 400 neighbourhoods of independent jitter:
+        // the mean error at +-5 % of l0 and the ratio of the mean errors at 5 % and 2.5 % (2 for
+        // a first-order error). Measured (printed, 2026-12-16): mean 0.0522, largest 0.1385,
+        // ratio 2.00. Bounds: the mean within 20 % of the measured, the ratio within [1.8, 2.2]
+        // (a zeroth-order error, e.g. a wrong prefactor, gives a ratio near 1; the mean would
+        // also fail), the largest below 1.2 times the measured, 0.166. (The test this replaces
+        // drew one neighbourhood and allowed 10 %: below the worst of these 400.)
         let l0 = 0.01;
-        let c = DVec2::ZERO;
-        let pts = neighbourhood(l0, 2.0, 0.05, c);
         let g = DVec2::new(0.0, -9810.0);
-        let est = gradient_at(c, &pts, |p| g.dot(p), l0, 2.0, false);
-        let err = (est - g).length() / g.length();
-        assert!(err < 0.10, "relative error {err}");
+        let errors = |jitter: f64| -> Vec<f64> {
+            (1..=400u64)
+                .map(|k| {
+                    let pts = jittered_neighbourhood(l0, 2.0, jitter, DVec2::ZERO, k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                    (gradient_at(DVec2::ZERO, &pts, |p| g.dot(p), l0, 2.0, false) - g).length() / g.length()
+                })
+                .collect()
+        };
+        let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+        let (e5, e25) = (errors(0.05), errors(0.025));
+        let (m5, m25) = (mean(&e5), mean(&e25));
+        let worst = e5.iter().copied().fold(0.0, f64::max);
+        println!("jittered lattice (+-5 % l0): mean error {m5:.4}, largest {worst:.4}; mean at 2.5 %: {m25:.4}, ratio {:.2}", m5 / m25);
+        assert!((m5 / 0.0522 - 1.0).abs() < 0.2, "mean error {m5}");
+        assert!((1.8..=2.2).contains(&(m5 / m25)), "ratio {}", m5 / m25);
+        assert!(worst < 0.166, "largest error {worst}");
     }
 
     #[test]

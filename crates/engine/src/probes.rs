@@ -228,3 +228,23 @@ pub fn runup(table: &ParticleTable, params: &MpsParams, domain: &Domain) -> f64 
     let near = table.pos.iter().zip(&table.role).filter(|(p, role)| **role == Role::Fluid && slope.depth_below(p.x, p.y) > -1.5 * params.l0);
     near.map(|(p, _)| p.y).fold(f64::NAN, f64::max)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::Simulation;
+    use crate::scene::{Scene, tests_support::SMALL};
+
+    #[test]
+    fn a_gauge_with_still_level_zero_reads_the_water_depth() {
+        // SMALL is a 10 cm column on a 1 cm lattice: the top edge of its highest particles is
+        // at 0.1 m exactly, so at t = 0 the gauge reads the depth to round-off.
+        let text = SMALL.replace("probes: [", r#"probes: [Gauge(name: "depth", x_m: 0.05, still_level_m: 0.0), "#);
+        let scene = Scene::from_ron(&text).unwrap();
+        scene.validate().unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        let samples = sim.drain_probe_samples();
+        let (_, t, depth) = samples.iter().copied().find(|s| s.0 == 0).unwrap();
+        assert_eq!(t, 0.0);
+        assert!((depth - 0.1).abs() < 1e-12, "depth {depth}");
+    }
+}

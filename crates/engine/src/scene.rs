@@ -370,7 +370,7 @@ pub enum Probe {
         name: String,
         /// Where, m.
         x_m: f64,
-        /// Still-water level, m.
+        /// Still-water level, m, in `[0, tank height)`: 0 reads the water depth above the floor.
         still_level_m: f64,
         /// Window width, m (default `4 l0`).
         #[serde(default)]
@@ -397,7 +397,7 @@ pub enum Probe {
         step_m: Option<f64>,
         /// Times, s.
         times_s: Vec<f64>,
-        /// Still-water level, m.
+        /// Still-water level, m, in `[0, tank height)` (0: the water depth above the floor).
         still_level_m: f64,
         /// Window width of each point, m (default `4 l0`).
         #[serde(default)]
@@ -700,8 +700,9 @@ impl Scene {
                 }
             };
             let level_and_window = |still: f64, window: Option<f64>| -> Result<(), SceneError> {
-                if !(still.is_finite() && still > 0.0 && still < t.height_m) {
-                    return Err(SceneError::field(format!("{place}.still_level_m"), format!("must be in (0, {}) m (got {still})", t.height_m)));
+                // 0 is allowed: the elevation above the floor is the water depth itself.
+                if !(still.is_finite() && still >= 0.0 && still < t.height_m) {
+                    return Err(SceneError::field(format!("{place}.still_level_m"), format!("must be in [0, {}) m (got {still})", t.height_m)));
                 }
                 if let Some(w) = window
                     && !(w.is_finite() && w >= l0 && w <= 0.25 * t.width_m)
@@ -1044,6 +1045,17 @@ mod tests {
         invalid("sound_speed_m_s: 10.0", "sound_speed_m_s: 1e12", "would take");
         invalid("name: \"bottom\"", "name: \"front\"", "probes[1].name");
         invalid("name: \"bottom\"", "name: \"../x\"", "probes[1].name");
+    }
+
+    #[test]
+    fn a_gauge_may_read_from_the_floor_but_not_from_outside_the_tank() {
+        // Issue 12: `still_level_m: 0.0` makes a gauge report the water depth itself.
+        let gauge = |level: &str| SMALL.replace("probes: [", &format!("probes: [Gauge(name: \"depth\", x_m: 0.05, still_level_m: {level}), "));
+        Scene::from_ron(&gauge("0.0")).unwrap().validate().unwrap();
+        for bad in ["-0.01", "0.2", "0.3"] {
+            let e = Scene::from_ron(&gauge(bad)).unwrap().validate().unwrap_err();
+            assert!(e.to_string().contains("probes[0].still_level_m"), "{bad}: {e}");
+        }
     }
 
     #[test]

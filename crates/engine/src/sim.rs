@@ -1,7 +1,7 @@
 //! [`Simulation`]: a world of particles, the step schedule and the thread pool that runs it.
 
 use crate::build::{self, RoleCounts};
-use crate::diagnostics::{Blowup, Health, StepStats};
+use crate::diagnostics::{Blowup, Health, RunExtremes, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
@@ -69,6 +69,7 @@ impl Simulation {
         world.init_resource::<ViscousScratch>();
         world.init_resource::<CollisionScratch>();
         world.init_resource::<StepStats>();
+        world.init_resource::<RunExtremes>();
         world.init_resource::<Health>();
         world.init_resource::<StageTimers>();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start {threads} threads: {e}"))?;
@@ -134,6 +135,12 @@ impl Simulation {
     /// Health numbers of the last step.
     pub fn stats(&self) -> StepStats {
         *self.world.resource::<StepStats>()
+    }
+
+    /// Extremes of the health numbers over the steps taken (since the start, or since the
+    /// checkpoint a resumed run started from).
+    pub fn extremes(&self) -> RunExtremes {
+        *self.world.resource::<RunExtremes>()
     }
 
     /// The method's parameters.

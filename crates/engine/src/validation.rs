@@ -114,6 +114,160 @@ pub fn first_probe_series(scene: &Scene, threads: usize, until_s: f64) -> Result
     Ok(ProbeRun { series, steps: sim.steps(), particles: sim.counts().total(), wall_s: start.elapsed().as_secs_f64() })
 }
 
+/// Speed bound of the hard cases: the largest Mach number `|u|/c` of a fluid particle in any
+/// step. The shipped scenes choose `c` for Mach 0.1 at the front's speed (`2 sqrt(g H)`, METHOD.md
+/// sec. 1); splashes off the far wall reach Mach 0.16-0.18 (measured 2026-12-16: the five
+/// layouts of `tests/hard_cases.rs` 0.13-0.16, `cargo xtask stress` 0.13-0.18). At 0.25 the density errors of weak compressibility (of
+/// order Mach^2) reach 6 %: past it the run is no longer the flow the scene models, though the
+/// sound-speed guard (Mach 1) would let it go on.
+pub const HARD_MAX_MACH: f64 = 0.25;
+
+/// Compression bound of the hard cases: the largest `n/n0` of a fluid particle in any step.
+/// Set on 2026-12-16 from `tests/hard_cases.rs` (1.057-1.105, the most with three levels), with
+/// half as much again of the excess over 1. In linear-EOS terms 1.15 is a pressure of
+/// `0.15 rho0 c^2` (184 kPa at 35 m/s), some 60 times the hydrostatic pressure at the foot of
+/// the dam-break column. `cargo xtask stress` then measured 1.05-1.11 on every case but the
+/// paper-resolution three-level dam break, 1.197: out of bounds, a finding (issue 12's note),
+/// not a reason to move the bound. The crush guard (1.5) only catches a collapse.
+pub const HARD_MAX_N_RATIO: f64 = 1.15;
+
+/// What a hard case (issue 6, `cargo xtask stress` and `tests/hard_cases.rs`) measures: a run
+/// to a time with every health guard on, the extremes of its fluid over every step and where
+/// its fluid is at the end.
+#[derive(Clone, Debug)]
+pub struct HardRun {
+    /// Particles in the run.
+    pub particles: usize,
+    /// Fluid particles in the run.
+    pub fluid: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time of the stepping, s.
+    pub wall_s: f64,
+    /// Why the run stopped before the time, if it did (a health guard's message).
+    pub error: Option<String>,
+    /// Sound speed of the scene, m/s.
+    pub sound_speed: f64,
+    /// Largest fluid speed of any step, m/s.
+    pub max_speed: f64,
+    /// Largest `n/n0` of a fluid particle in any step.
+    pub max_n_ratio: f64,
+    /// When the largest speed and the largest `n/n0` were reached, s.
+    pub extremes_at: (f64, f64),
+    /// Fluid particles at the end outside the tank: more than half a spacing below the floor
+    /// or past a side wall's inner face (through it, or over it and beyond). Water in the air
+    /// above the tank, inside its walls, is not outside: a jet up a wall tops it.
+    pub fluid_outside_tank: usize,
+    /// Where the first of those is, m.
+    pub first_outside: Option<DVec2>,
+    /// Height of the lowest particle of a moving body at the end, m (infinite without one).
+    pub lowest_body_m: f64,
+    /// Highest fluid particle of any step (the jet up a wall, a splash), m, and when, s.
+    pub highest_fluid: (f64, f64),
+}
+
+impl HardRun {
+    /// Largest Mach number of a fluid particle in any step.
+    pub fn max_mach(&self) -> f64 {
+        self.max_speed / self.sound_speed
+    }
+
+    /// Checks the hard-case bounds: the run completed, no fluid particle left the tank, no
+    /// fluid particle in any step was faster than `max_mach` times the sound speed, and none
+    /// was compressed beyond `max_n_ratio`. On failure, what is out of bounds.
+    pub fn check(&self, max_mach: f64, max_n_ratio: f64) -> Result<(), String> {
+        let mut bad = Vec::new();
+        if let Some(e) = &self.error {
+            bad.push(e.clone());
+        }
+        if self.fluid_outside_tank > 0 {
+            let at = self.first_outside.unwrap_or(DVec2::NAN);
+            bad.push(format!("{} fluid particles outside the tank (one at ({:.4}, {:.4}) m)", self.fluid_outside_tank, at.x, at.y));
+        }
+        if !(self.max_mach() <= max_mach) {
+            bad.push(format!("largest Mach number {:.3} above {max_mach}", self.max_mach()));
+        }
+        if !(self.max_n_ratio <= max_n_ratio) {
+            bad.push(format!("largest n/n0 {:.4} above {max_n_ratio}", self.max_n_ratio));
+        }
+        if bad.is_empty() { Ok(()) } else { Err(bad.join("; ")) }
+    }
+
+    /// The figures in one line: particles, steps, wall time, extremes, fluid outside.
+    pub fn figures(&self) -> String {
+        format!(
+            "{} particles, {} steps, {:.0} s, largest speed {:.3} m/s (Mach {:.3}) at {:.3} s, largest n/n0 {:.4} at {:.3} s, highest fluid {:.3} m at {:.3} s, {} of {} fluid particles outside the tank",
+            self.particles,
+            self.steps,
+            self.wall_s,
+            self.max_speed,
+            self.max_mach(),
+            self.extremes_at.0,
+            self.max_n_ratio,
+            self.extremes_at.1,
+            self.highest_fluid.0,
+            self.highest_fluid.1,
+            self.fluid_outside_tank,
+            self.fluid
+        )
+    }
+}
+
+/// Runs `scene` on `threads` threads to `until_s` with every health guard on and measures it
+/// ([`HardRun`]). A stop is reported in `error`, not as an `Err`; `Err` is a scene that does
+/// not build.
+pub fn hard_run(scene: &Scene, threads: usize, until_s: f64) -> Result<HardRun, String> {
+    let mut sim = Simulation::new(scene, threads)?;
+    let start = std::time::Instant::now();
+    let mut error = None;
+    let mut highest = (f64::NEG_INFINITY, 0.0);
+    let (mut fastest, mut densest) = ((0.0, 0.0), (0.0, 0.0));
+    while sim.time() < until_s - 1e-12 {
+        if let Err(b) = sim.step() {
+            error = Some(b.to_string());
+            break;
+        }
+        let s = sim.stats();
+        if s.max_speed > fastest.0 {
+            fastest = (s.max_speed, sim.time());
+        }
+        if s.max_n_ratio > densest.0 {
+            densest = (s.max_n_ratio, sim.time());
+        }
+        let t = sim.world().resource::<ParticleTable>();
+        let top = t.pos.iter().zip(&t.role).filter(|(_, r)| **r == Role::Fluid).map(|(x, _)| x.y).fold(f64::NEG_INFINITY, f64::max);
+        if top > highest.0 {
+            highest = (top, sim.time());
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let ext = sim.extremes();
+    let (l0, t) = (scene.numerics.spacing_m, &scene.tank);
+    let inside = |x: DVec2| x.x >= -0.5 * l0 && x.x <= t.width_m + 0.5 * l0 && x.y >= -0.5 * l0;
+    let rows = sim.particle_rows();
+    let fluid: Vec<_> = rows.iter().filter(|r| r.role == Role::Fluid).collect();
+    let outside: Vec<DVec2> = fluid.iter().map(|r| r.position).filter(|x| !inside(*x)).collect();
+    Ok(HardRun {
+        particles: rows.len(),
+        fluid: fluid.len(),
+        steps: sim.steps(),
+        wall_s,
+        error,
+        sound_speed: scene.numerics.sound_speed_m_s,
+        max_speed: ext.max_speed,
+        max_n_ratio: ext.max_n_ratio,
+        extremes_at: (fastest.1, densest.1),
+        fluid_outside_tank: outside.len(),
+        first_outside: outside.first().copied(),
+        highest_fluid: highest,
+        lowest_body_m: rows
+            .iter()
+            .filter(|r| matches!(r.role, Role::MovingWall | Role::MovingGhost))
+            .map(|r| r.position.y)
+            .fold(f64::INFINITY, f64::min),
+    })
+}
+
 /// The still-water figures (issue 2's bounds): the first probe (a pressure probe) against
 /// `rho g h`, the free surface, escapes, speeds and momentum.
 #[derive(Clone, Debug)]
@@ -128,6 +282,8 @@ pub struct StillWater {
     /// initial level at a quarter, half and three quarters of the tank, sampled every 50
     /// steps, m.
     pub worst_level_m: f64,
+    /// Time of the sample with that largest distance, s.
+    pub worst_level_at_s: f64,
     /// Largest `|eta|` read by the scene's wave gauges (`Probe::Gauge`), m; `None` without
     /// gauges.
     pub worst_gauge_m: Option<f64>,
@@ -163,6 +319,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let end = scene.end_time_s;
     let mut late = Vec::new();
     let (mut level, mut escape, mut outside, mut speed) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    let mut level_at = 0.0;
     let is_gauge: Vec<bool> = scene.probes.iter().map(|p| matches!(p, Probe::Gauge { .. })).collect();
     let mut gauge: Option<f64> = None;
     while sim.time() < end - 1e-12 {
@@ -182,7 +339,10 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
         if sim.steps().is_multiple_of(50) {
             let table = sim.world().resource::<ParticleTable>();
             for x in [0.25 * width, 0.5 * width, 0.75 * width] {
-                level = level.max((surface_level(table, &sim.params(), x, 4) - depth).abs());
+                let d = (surface_level(table, &sim.params(), x, 4) - depth).abs();
+                if d > level {
+                    (level, level_at) = (d, sim.time());
+                }
             }
             let mut out_now = 0;
             for (p, r) in table.pos.iter().zip(&table.role) {
@@ -205,6 +365,7 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
         rho_g_h_pa: rho_g_h,
         late_samples: late.len(),
         worst_level_m: level,
+        worst_level_at_s: level_at,
         worst_gauge_m: gauge,
         worst_escape_m: escape,
         most_outside: outside,

@@ -34,4 +34,26 @@ mod tests {
         assert!(!is_free_surface(n0, 1.0, n0));
         assert!(is_free_surface(0.9999 * n0, 1.0, n0));
     }
+
+    #[test]
+    fn on_the_initial_block_exactly_the_rows_open_to_air_are_free_surface() {
+        // SMALL: a 10 x 10 block (1 cm spacing) in the left corner of a 20 cm tank, re = 2 l0.
+        // A fluid particle whose kernel reaches no empty lattice site has n = n0 (the walls
+        // and ghosts continue the lattice), so it is not flagged; one that misses a neighbour
+        // has n <= n0 - w(sqrt 2 l0) = 0.79 n0 < 0.99 n0. With re = 2 l0 only the sites at
+        // distance 1 and sqrt 2 weigh, so exactly the top row and the right-most column (open
+        // to the air beside the block) are flagged.
+        use crate::Simulation;
+        use crate::components::Role;
+        use crate::scene::{Scene, tests_support::SMALL};
+        let sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
+        let t = sim.world().resource::<ParticleTable>();
+        let mut flagged = 0;
+        for i in (0..t.len()).filter(|&i| t.role[i] == Role::Fluid) {
+            let open = t.pos[i].y > 0.09 || t.pos[i].x > 0.09;
+            assert_eq!(t.free_surface[i], open, "fluid particle at {} (n/n0 = {})", t.pos[i], t.n[i] / sim.params().n0);
+            flagged += usize::from(open);
+        }
+        assert_eq!(flagged, 19);
+    }
 }

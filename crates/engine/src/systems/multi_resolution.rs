@@ -650,13 +650,14 @@ mod tests {
         // interface the gradient is exact (round-off). Within reach of the interface it is not:
         // a fictitious particle carries its host's pressure but sits up to (alpha - 1)/2 l0
         // from it, so the pressure differences that Eq. 9 and Eq. 10 see across the interface
-        // are those of the hosts over the fictitious distances. Measured largest relative error
-        // of the gradient (printed): alpha = 2: fine 0.250, coarse 0.125; alpha = 3: fine 0.500,
-        // coarse 0.167; alpha = 4: fine 0.750, coarse 0.188: (alpha - 1)/4 on the fine side.
-        // Bounds: the measured values plus 0.01, so that a change of the scheme's interface
-        // treatment shows.
-        let bounds = [(2u32, 0.26, 0.135), (3, 0.51, 0.177), (4, 0.76, 0.198)];
-        for (alpha, fine_bound, coarse_bound) in bounds {
+        // are those of the hosts over the fictitious distances. The largest relative errors
+        // have closed forms (docs/method-choices.md): (alpha - 1)/4 on the fine side and
+        // (alpha - 1)/(4 alpha) on the coarse side (alpha = 2: 0.25, 0.125; 3: 0.5, 0.1667;
+        // 4: 0.75, 0.1875; printed). Bound: those to round-off (1e-9), so that any change of
+        // the scheme's interface treatment shows.
+        for alpha in [2u32, 3, 4] {
+            let a = alpha as f64;
+            let (fine_exact, coarse_exact) = ((a - 1.0) / 4.0, (a - 1.0) / (4.0 * a));
             let mut sim = Simulation::new(&interface_scene(alpha), 1).unwrap();
             let world = sim.world_mut();
             {
@@ -683,9 +684,10 @@ mod tests {
                     coarse = coarse.max(e);
                 }
             }
-            println!("alpha {alpha}: linear-pressure gradient error: fine {fine:.3}, coarse {coarse:.3}, far from the interface {far:.1e}");
+            println!("alpha {alpha}: linear-pressure gradient error: fine {fine:.12}, coarse {coarse:.12}, far from the interface {far:.1e}");
             assert!(far < 1e-9, "alpha {alpha}: far {far}");
-            assert!(fine < fine_bound && coarse < coarse_bound, "alpha {alpha}: fine {fine}, coarse {coarse}");
+            assert!((fine - fine_exact).abs() < 1e-9, "alpha {alpha}: fine {fine} vs (alpha - 1)/4 = {fine_exact}");
+            assert!((coarse - coarse_exact).abs() < 1e-9, "alpha {alpha}: coarse {coarse} vs (alpha - 1)/(4 alpha) = {coarse_exact}");
         }
     }
 

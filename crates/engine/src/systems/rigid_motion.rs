@@ -178,8 +178,11 @@ mod tests {
         };
         let p = DVec2::new(0.1, 0.1);
         assert_eq!(bodies.inside(p, &bodies.displacements(0.0), 0.05), Some("slide"));
-        // At 0.97 s the slide has stopped 0.5 m down and to the left: p is outside it.
-        assert_eq!(bodies.inside(p, &bodies.displacements(0.97), 0.05), None);
-        assert_eq!(bodies.inside(p + DVec2::new(-0.5, -0.5), &bodies.displacements(0.97), 0.05), Some("slide"));
+        // The slide drops 0.133 m while it accelerates (to 0.4 s) and the remaining 0.367 m at
+        // 0.6 m/s, so it stops 0.5 m down and to the left at 1.01 s: at 1.1 s p is outside it.
+        let d = bodies.displacements(1.1);
+        assert!((d[0] - DVec2::new(-0.5, -0.5)).length() < 1e-12, "{}", d[0]);
+        assert_eq!(bodies.inside(p, &d, 0.05), None);
+        assert_eq!(bodies.inside(p + DVec2::new(-0.5, -0.5), &d, 0.05), Some("slide"));
     }
 }
