@@ -12,11 +12,11 @@
 
 mod common;
 
-use mrmps_engine::validation::{HardRun, hard_dam_break_layouts, hard_run};
+use mrmps_engine::validation::{hard_dam_break_layouts, hard_run};
 
 /// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s and
 /// holds it to the hard-case bounds (`validation::HARD_MAX_MACH`, `HARD_MAX_N_RATIO`).
-fn layout(k: usize) -> HardRun {
+fn layout(k: usize) {
     let mut mr = common::scene("dam_break_mr.ron");
     mr.numerics.spacing_m *= 2.0;
     // Walls twice the paper's height: the jet up the far wall tops the paper's at about 0.4 s.
@@ -25,10 +25,9 @@ fn layout(k: usize) -> HardRun {
     scene.validate().unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let run = hard_run(&scene, 2, 0.4).unwrap();
     println!("{}: {}", scene.name, run.figures());
-    if let Err(e) = run.check(mrmps_engine::validation::HARD_MAX_MACH, mrmps_engine::validation::HARD_MAX_N_RATIO) {
+    if let Err(e) = run.check() {
         panic!("{}: {e}", scene.name);
     }
-    run
 }
 
 #[test]

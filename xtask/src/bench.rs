@@ -4,7 +4,9 @@ use mrmps_engine::Simulation;
 use mrmps_engine::scene::Scene;
 use std::time::Instant;
 
-struct Result {
+/// A timed stretch of a run: threads, steps taken in it, particles, wall time of the stepping
+/// and seconds per stage.
+struct Timing {
     threads: usize,
     steps: u64,
     particles: usize,
@@ -12,20 +14,24 @@ struct Result {
     stages: Vec<(&'static str, f64)>,
 }
 
-fn measure(scene: &Scene, threads: usize, steps: u64) -> std::result::Result<Result, String> {
-    let mut sim = Simulation::new(scene, threads)?;
-    // Warm-up: a few steps so that allocations and caches settle; timers restart after.
-    for _ in 0..50 {
-        sim.step().map_err(|b| b.to_string())?;
-    }
-    let before: Vec<f64> = sim.stage_seconds().iter().map(|(_, t)| *t).collect();
+/// Steps `sim` while `more(sim)` and times those steps (wall time and the stage timers' growth).
+fn timed(sim: &mut Simulation, more: impl Fn(&Simulation) -> bool) -> std::result::Result<Timing, String> {
+    let (before, first) = (sim.stage_seconds(), sim.steps());
     let start = Instant::now();
-    for _ in 0..steps {
+    while more(sim) {
         sim.step().map_err(|b| b.to_string())?;
     }
     let wall = start.elapsed().as_secs_f64();
-    let stages = sim.stage_seconds().iter().zip(before).map(|((s, t), b)| (s.name(), t - b)).collect();
-    Ok(Result { threads, steps, particles: sim.counts().total(), wall, stages })
+    let stages = sim.stage_seconds().iter().zip(before).map(|((s, t), (_, b))| (s.name(), t - b)).collect();
+    Ok(Timing { threads: sim.threads(), steps: sim.steps() - first, particles: sim.counts().total(), wall, stages })
+}
+
+/// `steps` steps of `scene` on `threads` threads, after 50 warm-up steps (so that allocations and
+/// caches settle).
+fn measure(scene: &Scene, threads: usize, steps: u64) -> std::result::Result<Timing, String> {
+    let mut sim = Simulation::new(scene, threads)?;
+    timed(&mut sim, |s| s.steps() < 50)?;
+    timed(&mut sim, |s| s.steps() < 50 + steps)
 }
 
 fn steps_arg(args: &[String], default: u64) -> std::result::Result<u64, String> {
@@ -40,25 +46,11 @@ fn steps_arg(args: &[String], default: u64) -> std::result::Result<u64, String> 
     Ok(steps)
 }
 
-/// A whole run: wall time of the stepping, steps, particles and seconds per stage.
-struct WholeRun {
-    wall: f64,
-    steps: u64,
-    particles: usize,
-    stages: Vec<(&'static str, f64)>,
-}
-
 /// Runs `scene` from its start to `until` on `threads` threads (the build and the initial state
 /// not timed: they are the same work in both resolutions and a small part of a run).
-fn whole_run(scene: &Scene, threads: usize, until: f64) -> std::result::Result<WholeRun, String> {
+fn whole_run(scene: &Scene, threads: usize, until: f64) -> std::result::Result<Timing, String> {
     let mut sim = Simulation::new(scene, threads)?;
-    let start = Instant::now();
-    while sim.time() < until - 1e-12 {
-        sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let stages = sim.stage_seconds().iter().map(|(s, t)| (s.name(), *t)).collect();
-    Ok(WholeRun { wall, steps: sim.steps(), particles: sim.counts().total(), stages })
+    timed(&mut sim, |s| s.time() < until - 1e-12).map_err(|e| format!("{}: {e}", scene.name))
 }
 
 /// `cargo xtask bench-mr [--repeat N] [--only TEXT]`: the whole paper cases, single against
@@ -94,7 +86,7 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
     let cases: Vec<_> = cases.into_iter().filter(|c| only.as_ref().is_none_or(|o| c.0.contains(o.as_str()))).collect();
     println!("whole runs, single against multi-resolution, 2 threads, release build, {repeat} rounds");
     // results[case][scene][round]
-    let mut results: Vec<Vec<Vec<WholeRun>>> = cases.iter().map(|c| (0..=c.3.len()).map(|_| Vec::new()).collect()).collect();
+    let mut results: Vec<Vec<Vec<Timing>>> = cases.iter().map(|c| (0..=c.3.len()).map(|_| Vec::new()).collect()).collect();
     for _ in 0..repeat {
         for (k, (_, until, sr, mrs)) in cases.iter().enumerate() {
             for (j, (_, scene)) in std::iter::once(sr).chain(mrs.iter()).enumerate() {
@@ -102,7 +94,7 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
             }
         }
     }
-    let walls = |runs: &[WholeRun]| runs.iter().map(|r| format!("{:.2}", r.wall)).collect::<Vec<_>>().join(" / ");
+    let walls = |runs: &[Timing]| runs.iter().map(|r| format!("{:.2}", r.wall)).collect::<Vec<_>>().join(" / ");
     println!("\n{:<20} {:<30} {:>9} {:>7} {:>22} {:>8} {:>8}", "case", "scene", "particles", "steps", "wall [s] per round", "best", "vs SR");
     for (k, (case, _, sr, mrs)) in cases.iter().enumerate() {
         let sr_best = results[k][0].iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
@@ -124,7 +116,7 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
     println!("\nseconds per stage of each scene's better run:");
     for (k, (case, _, sr, mrs)) in cases.iter().enumerate() {
         let names: Vec<&String> = std::iter::once(&sr.0).chain(mrs.iter().map(|m| &m.0)).collect();
-        let bests: Vec<&WholeRun> = results[k].iter().map(|runs| runs.iter().min_by(|a, b| a.wall.total_cmp(&b.wall)).unwrap()).collect();
+        let bests: Vec<&Timing> = results[k].iter().map(|runs| runs.iter().min_by(|a, b| a.wall.total_cmp(&b.wall)).unwrap()).collect();
         print!("{case:<20} {:>18}", "stage");
         for n in &names {
             print!(" {:>30}", n);

@@ -33,8 +33,13 @@ use mrmps_engine::validation;
 fn complete(scene: &Scene, until: f64) -> Result<(validation::HardRun, Option<String>), String> {
     scene.validate().map_err(|e| e.to_string())?;
     let run = validation::hard_run(scene, 2, until)?;
-    let bad = run.check(validation::HARD_MAX_MACH, validation::HARD_MAX_N_RATIO).err();
+    let bad = run.check().err();
     Ok((run, bad))
+}
+
+/// What follows a case's figures: `": <what is out of bounds>"`, or nothing.
+fn out_of_bounds(bad: &Option<String>) -> String {
+    bad.as_ref().map_or(String::new(), |e| format!(": {e}"))
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
@@ -81,15 +86,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
         }
     }
     // The paper dam break to 1.5 s, in a tank four times as high (the paper's walls are as
-    // high as the column, 29.2 cm; the jet up the far wall tops them at about 0.4 s and reached
-    // 0.90 m at 0.61 s in a tank twice as high).
+    // high as the column, 29.2 cm; the jet up the far wall tops them: "highest fluid").
     let mut db = load("dam_break.ron")?;
     db.tank.height_m *= 4.0;
     if wanted("dam break to 1.5 s") {
         match complete(&db, 1.5) {
-            Ok((r, bad)) => {
-                report("dam break to 1.5 s", bad.is_none(), format!("{}{}", r.figures(), bad.map_or(String::new(), |e| format!(": {e}"))))
-            }
+            Ok((r, bad)) => report("dam break to 1.5 s", bad.is_none(), format!("{}{}", r.figures(), out_of_bounds(&bad))),
             Err(e) => report("dam break to 1.5 s", false, e),
         }
     }
@@ -100,7 +102,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for s in layouts.iter().filter(|s| wanted(&format!("multi-resolution dam break to 0.4 s, {}", s.name))) {
         let case = format!("multi-resolution dam break to 0.4 s, {}", s.name);
         match complete(s, 0.4) {
-            Ok((r, bad)) => report(&case, bad.is_none(), format!("{}{}", r.figures(), bad.map_or(String::new(), |e| format!(": {e}")))),
+            Ok((r, bad)) => report(&case, bad.is_none(), format!("{}{}", r.figures(), out_of_bounds(&bad))),
             Err(e) => report(&case, false, e),
         }
     }
@@ -126,11 +128,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         report(
             &case,
             ok,
-            format!(
-                "{}, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}",
-                r.figures(),
-                bad.map_or(String::new(), |e| format!(": {e}"))
-            ),
+            format!("{}, the slide's particles dropped {drop:.4} m (stop at {stop:.4} m: tip on the toe){}", r.figures(), out_of_bounds(&bad)),
         );
     }
     // The Courant limit: the paper dam break at the largest accepted Courant number completes
@@ -151,7 +149,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
                     format!(
                         "{}{}; Cr = {:.2} refused: {}",
                         r.figures(),
-                        bad.map_or(String::new(), |e| format!(": {e}")),
+                        out_of_bounds(&bad),
                         MAX_COURANT + 0.05,
                         refused.unwrap_or_else(|| "NOT refused".into())
                     ),

@@ -215,6 +215,14 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::tests_support::SMALL;
+
+    /// The checkpoint of the SMALL scene after one step.
+    fn small_checkpoint() -> Vec<u8> {
+        let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
+        sim.step().unwrap();
+        sim.checkpoint(SMALL)
+    }
 
     #[test]
     fn bad_checkpoints_are_refused_with_a_reason() {
@@ -240,10 +248,7 @@ mod tests {
         // Every byte of the file, changed in one bit or replaced outright, is caught: by the
         // magic or the version where it lands there, by the checksum everywhere else (a CRC
         // detects any change confined to 64 consecutive bits).
-        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
-        let mut sim = Simulation::new(&scene, 1).unwrap();
-        sim.step().unwrap();
-        let bytes = sim.checkpoint(crate::scene::tests_support::SMALL);
+        let bytes = small_checkpoint();
         let mut refused = 0;
         for at in (0..bytes.len()).step_by(bytes.len() / 97) {
             for change in [0x01u8, 0x80, 0xFF] {
@@ -259,14 +264,11 @@ mod tests {
 
     #[test]
     fn version_1_files_without_a_checksum_are_still_read() {
-        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
-        let mut sim = Simulation::new(&scene, 1).unwrap();
-        sim.step().unwrap();
-        let v2 = sim.checkpoint(crate::scene::tests_support::SMALL);
+        let v2 = small_checkpoint();
         let mut v1 = v2[..v2.len() - 8].to_vec();
         v1[8..12].copy_from_slice(&1u32.to_le_bytes());
         let (_, _, mut resumed) = Simulation::resume(&v1, 1).unwrap();
-        assert_eq!(resumed.checkpoint(crate::scene::tests_support::SMALL), v2);
+        assert_eq!(resumed.checkpoint(SMALL), v2);
     }
 
     #[test]

@@ -32,24 +32,36 @@ pub struct RunExtremes {
     pub max_n_ratio: f64,
     /// Largest fluid pressure of any step, Pa.
     pub max_pressure: f64,
+    /// Simulated time at the end of the step of the largest speed, s.
+    pub max_speed_at_s: f64,
+    /// Simulated time at the end of the step of the largest `n*/n0`, s.
+    pub max_n_ratio_at_s: f64,
 }
 
 impl Default for RunExtremes {
     /// No step yet: the identities of max and min.
     fn default() -> Self {
-        Self { max_speed: 0.0, min_n_ratio: f64::INFINITY, max_n_ratio: 0.0, max_pressure: 0.0 }
+        Self { max_speed: 0.0, min_n_ratio: f64::INFINITY, max_n_ratio: 0.0, max_pressure: 0.0, max_speed_at_s: 0.0, max_n_ratio_at_s: 0.0 }
     }
 }
 
 impl RunExtremes {
-    /// Takes one step's numbers in (a NaN is kept, so that a run that went bad says so).
-    pub fn absorb(&mut self, s: &StepStats) {
-        let max = |a: f64, b: f64| if b.is_nan() || b > a { b } else { a };
-        let min = |a: f64, b: f64| if b.is_nan() || b < a { b } else { a };
-        self.max_speed = max(self.max_speed, s.max_speed);
-        self.min_n_ratio = min(self.min_n_ratio, s.min_n_ratio);
-        self.max_n_ratio = max(self.max_n_ratio, s.max_n_ratio);
-        self.max_pressure = max(self.max_pressure, s.max_pressure);
+    /// Takes in the numbers of the step that ended at `time` (a NaN is kept, so that a run
+    /// that went bad says so).
+    pub fn absorb(&mut self, s: &StepStats, time: f64) {
+        let exceeds = |b: f64, a: f64| b.is_nan() || b > a;
+        if exceeds(s.max_speed, self.max_speed) {
+            (self.max_speed, self.max_speed_at_s) = (s.max_speed, time);
+        }
+        if exceeds(s.max_n_ratio, self.max_n_ratio) {
+            (self.max_n_ratio, self.max_n_ratio_at_s) = (s.max_n_ratio, time);
+        }
+        if exceeds(s.max_pressure, self.max_pressure) {
+            self.max_pressure = s.max_pressure;
+        }
+        if s.min_n_ratio.is_nan() || s.min_n_ratio < self.min_n_ratio {
+            self.min_n_ratio = s.min_n_ratio;
+        }
     }
 }
 
@@ -87,8 +99,8 @@ pub fn advance_clock(
     mut extremes: ResMut<RunExtremes>,
 ) {
     *stats = measure(&table, &params);
-    extremes.absorb(&stats);
     clock.time += clock.dt;
+    extremes.absorb(&stats, clock.time);
     clock.step += 1;
     if stats.max_speed.is_finite() {
         clock.dt = params.time_step(stats.max_speed);

@@ -173,9 +173,10 @@ impl HardRun {
     }
 
     /// Checks the hard-case bounds: the run completed, no fluid particle left the tank, no
-    /// fluid particle in any step was faster than `max_mach` times the sound speed, and none
-    /// was compressed beyond `max_n_ratio`. On failure, what is out of bounds.
-    pub fn check(&self, max_mach: f64, max_n_ratio: f64) -> Result<(), String> {
+    /// fluid particle in any step was faster than [`HARD_MAX_MACH`] times the sound speed, and
+    /// none was compressed beyond [`HARD_MAX_N_RATIO`]. On failure, what is out of bounds.
+    pub fn check(&self) -> Result<(), String> {
+        let (max_mach, max_n_ratio) = (HARD_MAX_MACH, HARD_MAX_N_RATIO);
         let mut bad = Vec::new();
         if let Some(e) = &self.error {
             bad.push(e.clone());
@@ -221,18 +222,10 @@ pub fn hard_run(scene: &Scene, threads: usize, until_s: f64) -> Result<HardRun, 
     let start = std::time::Instant::now();
     let mut error = None;
     let mut highest = (f64::NEG_INFINITY, 0.0);
-    let (mut fastest, mut densest) = ((0.0, 0.0), (0.0, 0.0));
     while sim.time() < until_s - 1e-12 {
         if let Err(b) = sim.step() {
             error = Some(b.to_string());
             break;
-        }
-        let s = sim.stats();
-        if s.max_speed > fastest.0 {
-            fastest = (s.max_speed, sim.time());
-        }
-        if s.max_n_ratio > densest.0 {
-            densest = (s.max_n_ratio, sim.time());
         }
         let t = sim.world().resource::<ParticleTable>();
         let top = t.pos.iter().zip(&t.role).filter(|(_, r)| **r == Role::Fluid).map(|(x, _)| x.y).fold(f64::NEG_INFINITY, f64::max);
@@ -256,7 +249,7 @@ pub fn hard_run(scene: &Scene, threads: usize, until_s: f64) -> Result<HardRun, 
         sound_speed: scene.numerics.sound_speed_m_s,
         max_speed: ext.max_speed,
         max_n_ratio: ext.max_n_ratio,
-        extremes_at: (fastest.1, densest.1),
+        extremes_at: (ext.max_speed_at_s, ext.max_n_ratio_at_s),
         fluid_outside_tank: outside.len(),
         first_outside: outside.first().copied(),
         highest_fluid: highest,
