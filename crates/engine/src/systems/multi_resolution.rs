@@ -200,6 +200,34 @@ impl SelfTerms {
     }
 }
 
+/// The pair terms of one reference particle as the scan sums them, one array per field (the
+/// hydrostatic `h` and `hm` only when they are asked for).
+#[derive(Default)]
+struct Terms {
+    j: Vec<u32>,
+    w: Vec<f64>,
+    g: Vec<DVec2>,
+    h: Vec<DVec2>,
+    hm: Vec<DVec2>,
+}
+
+impl Terms {
+    fn clear(&mut self) {
+        self.j.clear();
+        self.w.clear();
+        self.g.clear();
+        self.h.clear();
+        self.hm.clear();
+    }
+}
+
+/// Rounded ratio of two levels' spacings, `alpha` (an integer by validation).
+#[inline]
+fn level_ratio(p: &MpsParams, coarse: usize, fine: usize) -> u32 {
+    let (c, f) = (p.spacing_ratio[coarse], p.spacing_ratio[fine]);
+    (2 * c + f) / (2 * f)
+}
+
 /// What one reference particle's pair scan needs.
 struct Scan<'a> {
     p: MpsParams,
@@ -220,19 +248,43 @@ impl Scan<'_> {
     /// neighbours (self pairs included) to `gain`; returns `scale` times its number density
     /// (self term included).
     #[allow(clippy::too_many_arguments)]
-    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Vec<(u32, PairTerm)>, mut gain: Option<&mut DVec3>) -> f64 {
+    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Terms, mut gain: Option<&mut DVec3>) -> f64 {
         let (p, pos) = (&self.p, self.pos);
         let (xi, si) = (pos[i], p.spacing(li as u8));
         let s_f = p.spacing(lf as u8);
         let re_f = self.ratio * s_f;
-        let alpha_i = (si / s_f).round() as u32;
+        let alpha_i = level_ratio(p, li, lf);
+        let hydrostatic = self.ghat != DVec2::ZERO;
         let mut sum = 0.0;
         for lj in lf..p.levels {
             let sj = p.spacing(lj as u8);
-            let alpha_j = (sj / s_f).round() as u32;
+            let alpha_j = level_ratio(p, lj, lf);
             // Largest host distance at which the pair's (fictitious) particles meet.
             let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
             let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
+            if alpha_i == 1 && alpha_j == 1 && !merge && gain.is_none() {
+                // Two unsplit particles of one scale (most pairs): the standard kernel, the
+                // same arithmetic as `pair_term`'s, written straight into the arrays.
+                let re2 = re_f * re_f;
+                self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
+                    let r = pos[j] - xi;
+                    let r2 = r.length_squared();
+                    if r2 < re2 && j != i {
+                        let w = weight(r2.sqrt(), re_f);
+                        if w > 0.0 {
+                            sum += w;
+                            out.j.push(j as u32);
+                            out.w.push(w * scale);
+                            out.g.push(r * (w / r2) * scale);
+                            if hydrostatic {
+                                out.h.push(DVec2::ZERO);
+                                out.hm.push(DVec2::ZERO);
+                            }
+                        }
+                    }
+                });
+                continue;
+            }
             self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
                 if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
                     return;
@@ -245,16 +297,25 @@ impl Scan<'_> {
                     {
                         *b += t.b * scale;
                     }
-                    let t = PairTerm { w: t.w * scale, g: t.g * scale, h: t.h * scale, hm: t.hm * scale, b: DVec3::ZERO };
-                    let existing = if merge { out.iter_mut().find(|(k, _)| *k as usize == j) } else { None };
+                    let existing = if merge { out.j.iter().position(|&k| k as usize == j) } else { None };
                     match existing {
-                        Some((_, e)) => {
-                            e.w += t.w;
-                            e.g += t.g;
-                            e.h += t.h;
-                            e.hm += t.hm;
+                        Some(e) => {
+                            out.w[e] += t.w * scale;
+                            out.g[e] += t.g * scale;
+                            if hydrostatic {
+                                out.h[e] += t.h * scale;
+                                out.hm[e] += t.hm * scale;
+                            }
                         }
-                        None => out.push((j as u32, t)),
+                        None => {
+                            out.j.push(j as u32);
+                            out.w.push(t.w * scale);
+                            out.g.push(t.g * scale);
+                            if hydrostatic {
+                                out.h.push(t.h * scale);
+                                out.hm.push(t.hm * scale);
+                            }
+                        }
                     }
                 }
             });
@@ -311,7 +372,7 @@ pub fn number_density_mr(
         blk.h.clear();
         blk.hj.clear();
         blk.offsets.push(0);
-        let mut local: Vec<(u32, PairTerm)> = Vec::with_capacity(64);
+        let mut local = Terms::default();
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             *n_i = 0.0;
@@ -387,19 +448,17 @@ pub fn number_density_mr(
             }
             *n_i = n;
             gain_out[k] = gain;
-            for (j, term) in &local {
-                blk.j.push(*j);
-                blk.w.push(term.w);
-                blk.g.push(term.g);
-                if split_h {
-                    blk.h.push(term.h - term.hm);
-                    blk.hj.push(term.hm);
-                } else if hydrostatic {
-                    blk.h.push(match p.pressure_gradient {
-                        PressureGradientForm::Symmetric => term.h,
-                        PressureGradientForm::MinimumPressure => term.hm,
-                    });
-                }
+            blk.j.extend_from_slice(&local.j);
+            blk.w.extend_from_slice(&local.w);
+            blk.g.extend_from_slice(&local.g);
+            if split_h {
+                blk.h.extend(local.h.iter().zip(&local.hm).map(|(h, hm)| *h - *hm));
+                blk.hj.extend_from_slice(&local.hm);
+            } else if hydrostatic {
+                blk.h.extend_from_slice(match p.pressure_gradient {
+                    PressureGradientForm::Symmetric => &local.h,
+                    PressureGradientForm::MinimumPressure => &local.hm,
+                });
             }
             blk.offsets.push(blk.j.len() as u32);
         }
@@ -418,17 +477,21 @@ pub fn number_density_mr(
 pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList>, table: Res<ParticleTable>) {
     let p = *params;
     let t = &*table;
+    // How each slot evaluated its pair terms, packed so that a pair compares one record.
+    let scale_of: Vec<(f64, u8, u8)> = (0..t.len()).map(|i| (t.split_weight[i], t.scale_level[i], t.blend_base[i])).collect();
     let snapshot = &*pairs;
-    let updated: Vec<Vec<DVec2>> = snapshot
+    // Only the pairs evaluated differently on the two sides change: collect them, then write.
+    let updates: Vec<Vec<(u32, DVec2)>> = snapshot
         .blocks
         .par_iter()
         .map(|blk| {
-            let mut g = blk.g.clone();
+            let mut changed = Vec::new();
             for k in 0..blk.offsets.len() - 1 {
                 let i = blk.first + k;
+                let own = scale_of[i];
                 for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
-                    if t.scale_level[i] == t.scale_level[j] && t.split_weight[i] == t.split_weight[j] && t.blend_base[i] == t.blend_base[j] {
+                    if scale_of[j] == own {
                         continue;
                     }
                     let mass_ratio = (p.spacing(t.level[j]) / p.spacing(t.level[i])).powi(2);
@@ -436,14 +499,16 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                     let jk = j % BLOCK;
                     let (a, b) = (jb.offsets[jk] as usize, jb.offsets[jk + 1] as usize);
                     let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| jb.g[a + q]);
-                    g[e] = 0.5 * (blk.g[e] - g_ji * mass_ratio);
+                    changed.push((e as u32, 0.5 * (blk.g[e] - g_ji * mass_ratio)));
                 }
             }
-            g
+            changed
         })
         .collect();
-    for (blk, g) in pairs.blocks.iter_mut().zip(updated) {
-        blk.g = g;
+    for (blk, changed) in pairs.blocks.iter_mut().zip(updates) {
+        for (e, g) in changed {
+            blk.g[e as usize] = g;
+        }
     }
 }
 
