@@ -70,6 +70,12 @@ fn check_reports_the_exact_particle_counts_of_the_shipped_scenes() {
             Some("resolution levels: level 0 (0.001825 m): 7058, level 1 (0.00365 m): 1920"),
             Some((8_975.0, 0.01)),
         ),
+        (
+            "dam_break_mr_walls",
+            "particles: 8702 (fluid 7040, wall 550, ghost 1112)",
+            Some("resolution levels: level 0 (0.001825 m): 6497, level 1 (0.00365 m): 2205"),
+            None,
+        ),
         ("landslide", "particles: 6287 (fluid 5350, wall 294, ghost 643)", None, Some((6_242.0, 0.02))),
         (
             "landslide_mr",

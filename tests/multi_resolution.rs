@@ -42,6 +42,11 @@ fn dam_break_mr_starts_at_n0() {
 }
 
 #[test]
+fn dam_break_with_coarse_walls_starts_at_n0() {
+    initial_n_is_n0_below_the_surface("dam_break_mr_walls.ron");
+}
+
+#[test]
 fn still_water_mr_starts_at_n0() {
     initial_n_is_n0_below_the_surface("still_water_mr.ron");
 }

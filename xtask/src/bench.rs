@@ -55,7 +55,8 @@ fn whole_run(scene: &Scene, threads: usize, until: f64) -> std::result::Result<T
 
 /// `cargo xtask bench-mr [--repeat N] [--only TEXT]`: the whole paper cases, single against
 /// multi-resolution, in this process on 2 threads: the dam break to 0.3 s (`dam_break` against
-/// `dam_break_mr`, and `dam_break_mr` without the coarse gradient correction, what it costs) and
+/// `dam_break_mr`, `dam_break_mr` without the coarse gradient correction, what it costs, and
+/// `dam_break_mr_walls`, the same with the walls beside the large particles at their level) and
 /// the landslide to 2.5 s (`landslide` against `landslide_mr`). Every scene runs N times (default
 /// 2), the rounds one after the other so that a slow spell of the shared machine hits all of
 /// them; the table gives each run's wall time, the better of them and its ratio to the
@@ -79,7 +80,11 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
             "dam break to 0.3 s",
             0.3,
             ("dam_break".into(), load("dam_break.ron")?),
-            vec![("dam_break_mr".into(), load("dam_break_mr.ron")?), ("dam_break_mr, correction Off".into(), mr_off)],
+            vec![
+                ("dam_break_mr".into(), load("dam_break_mr.ron")?),
+                ("dam_break_mr, correction Off".into(), mr_off),
+                ("dam_break_mr_walls".into(), load("dam_break_mr_walls.ron")?),
+            ],
         ),
         ("landslide to 2.5 s", 2.5, ("landslide".into(), load("landslide.ron")?), vec![("landslide_mr".into(), load("landslide_mr.ron")?)]),
     ];

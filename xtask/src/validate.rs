@@ -79,24 +79,26 @@ pub fn run(_args: &[String]) -> Result<(), String> {
 
     // Multi-resolution: the same comparison, and the largest distance from the single-resolution
     // front at the same resolution.
-    let mr = Scene::load(&root.join("scenes/dam_break_mr.ron")).map_err(|e| e.to_string())?;
-    println!("\ndam_break_mr (alpha = 2) against dam_break at the same spacing:");
-    println!(
-        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>16}",
-        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "max |Z_MR-Z_SR|"
-    );
-    for factor in [2.0, 1.0] {
-        let (mut s_mr, mut s_sr) = (mr.clone(), scene.clone());
-        s_mr.numerics.spacing_m *= factor;
-        s_sr.numerics.spacing_m *= factor;
-        s_mr.validate().map_err(|e| e.to_string())?;
-        let (front, steps, particles, wall) = front_series(&s_mr, 2)?;
-        let (front_sr, ..) = front_series(&s_sr, 2)?;
-        let zt = front_dimensionless(&front, A, G);
-        let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
-        let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-        let dev = front.iter().zip(&front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
-        println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
+    for name in ["dam_break_mr", "dam_break_mr_walls"] {
+        let mr = Scene::load(&root.join(format!("scenes/{name}.ron"))).map_err(|e| e.to_string())?;
+        println!("\n{name} (alpha = 2) against dam_break at the same spacing:");
+        println!(
+            "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>16}",
+            "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "max |Z_MR-Z_SR|"
+        );
+        for factor in [2.0, 1.0] {
+            let (mut s_mr, mut s_sr) = (mr.clone(), scene.clone());
+            s_mr.numerics.spacing_m *= factor;
+            s_sr.numerics.spacing_m *= factor;
+            s_mr.validate().map_err(|e| e.to_string())?;
+            let (front, steps, particles, wall) = front_series(&s_mr, 2)?;
+            let (front_sr, ..) = front_series(&s_sr, 2)?;
+            let zt = front_dimensionless(&front, A, G);
+            let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
+            let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
+            let dev = front.iter().zip(&front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+            println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
+        }
     }
     Ok(())
 }

@@ -68,9 +68,34 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
             }
         }
     }
+    let boxes = &scene.tank.coarse_walls;
+    for (c, role) in tank_points(scene, 0) {
+        if !boxes.iter().any(|w| w.contains(c.x, c.y)) {
+            out.push(ParticleBundle::at_rest(c, role));
+        }
+    }
+    for w in boxes {
+        for (c, role) in tank_points(scene, w.level) {
+            if w.contains(c.x, c.y) {
+                let mut p = ParticleBundle::at_rest(c, role);
+                p.level = Level(w.level);
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// The wall and ghost points of the whole tank (slope included) cut from the lattice of
+/// `level` (spacing `s`: cell corners on whole multiples of `s`, layers `s` thick), before the
+/// coarse-wall boxes choose between the levels.
+pub(crate) fn tank_points(scene: &Scene, level: u8) -> Vec<(DVec2, Role)> {
+    let s = scene.numerics.spacing_m * scene.spacing_ratio(level) as f64;
+    let centre = |i: i64, j: i64| DVec2::new((i as f64 + 0.5) * s, (j as f64 + 0.5) * s);
     let t = &scene.tank;
-    let nx = whole_spacings(t.width_m, l0).unwrap();
-    let ny = whole_spacings(t.height_m, l0).unwrap();
+    let (Some(nx), Some(ny)) = (whole_spacings(t.width_m, s), whole_spacings(t.height_m, s)) else {
+        return Vec::new();
+    };
     let layers = (t.wall_layers + t.ghost_layers) as i64;
     let role_of_layer = |k: i64| {
         if k < t.wall_layers as i64 { Role::Wall } else { Role::Ghost }
@@ -85,18 +110,19 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
             -1
         }
     };
+    let mut out = Vec::new();
     for j in -layers..ny {
         for i in -layers..nx + layers {
             let mut k = layer(i, nx).max(layer(j, ny));
             let c = centre(i, j);
-            if let Some(s) = &t.slope {
-                let d = s.depth_below(c.x, c.y);
+            if let Some(sl) = &t.slope {
+                let d = sl.depth_below(c.x, c.y);
                 if d > 0.0 {
-                    k = k.max((d / l0).floor() as i64);
+                    k = k.max((d / s).floor() as i64);
                 }
             }
             if k >= 0 && k < layers {
-                out.push(ParticleBundle::at_rest(c, role_of_layer(k)));
+                out.push((c, role_of_layer(k)));
             }
         }
     }
@@ -141,7 +167,9 @@ pub fn body_particles(scene: &Scene) -> Vec<(ParticleBundle, BodyMember)> {
 pub fn domain(scene: &Scene) -> Domain {
     let t = &scene.tank;
     let l0 = scene.numerics.spacing_m;
-    let thick = (t.wall_layers + t.ghost_layers) as f64 * l0;
+    // The thickest layers: those of the coarsest walls.
+    let coarsest = t.coarse_walls.iter().map(|w| scene.spacing_ratio(w.level)).max().unwrap_or(1);
+    let thick = (t.wall_layers + t.ghost_layers) as f64 * l0 * coarsest as f64;
     let headroom = t.headroom_m.unwrap_or(t.height_m);
     Domain {
         min: DVec2::new(-thick, -thick),
@@ -212,6 +240,104 @@ mod tests {
         keys.dedup();
         // Fluid sits inside the tank, so only the boundary must be unique; they are disjoint.
         assert_eq!(keys.len(), before);
+    }
+
+    /// Still water 20 cm deep in a 40 cm tank at 1 cm spacing, coarse (2 cm) on the left half,
+    /// with the walls along the coarse water at the coarse level: the left wall up to 10 cm and
+    /// the bottom up to x = 20 cm.
+    const COARSE_WALLS: &str = r#"
+        Scene(
+            name: "coarse_walls",
+            numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+                       sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0),
+            end_time_s: 0.1,
+            tank: (width_m: 0.4, height_m: 0.3,
+                   coarse_walls: [(min_m: (-0.06, -0.06), max_m: (0.2, 0.1), level: 1)]),
+            levels: [(spacing_ratio: 2)],
+            fluid: [
+                (min_m: (0.0, 0.0), max_m: (0.2, 0.2), level: 1),
+                (min_m: (0.2, 0.0), max_m: (0.4, 0.2)),
+            ],
+        )"#;
+
+    #[test]
+    fn coarse_walls_tile_the_tank_with_the_fine_ones() {
+        // The wall and ghost cells of both lattices cover the tank's layers once: every fine
+        // lattice cell of the layers (3 spacings deep) lies in exactly one particle's cell
+        // (a fine cell, or one of the four fine cells of a coarse one); the coarse layers
+        // reach 6 fine spacings deep inside the box. Counts: the fine tank has
+        // 3 x (40 + 6) + 2 x 3 x 30 = 318 points; the box holds, at 1 cm, the bottom's 3 rows
+        // x 23 columns (x < 0.2) and the left wall's 3 columns x 10 rows (y < 0.1): 99 fine
+        // points, replaced by the coarse lattice's points in the box: 3 rows x 13 columns and
+        // 3 columns x 5 rows, 54.
+        let s = Scene::from_ron(COARSE_WALLS).unwrap();
+        s.validate().unwrap();
+        let ps = fixed_particles(&s);
+        let walls: Vec<&ParticleBundle> = ps.iter().filter(|p| p.role != Role::Fluid).collect();
+        let (fine, coarse) = (walls.iter().filter(|p| p.level.0 == 0).count(), walls.iter().filter(|p| p.level.0 == 1).count());
+        assert_eq!((fine, coarse), (318 - 99, 54));
+        let mut cells: Vec<(i64, i64)> = Vec::new();
+        for p in &walls {
+            let x = p.position.0 / 0.01;
+            let k = if p.level.0 == 0 { 1 } else { 2 };
+            let corner = ((x.x - 0.5 * k as f64).round() as i64, (x.y - 0.5 * k as f64).round() as i64);
+            for dy in 0..k {
+                for dx in 0..k {
+                    cells.push((corner.0 + dx, corner.1 + dy));
+                }
+            }
+        }
+        let before = cells.len();
+        cells.sort();
+        cells.dedup();
+        assert_eq!(cells.len(), before, "overlapping wall cells");
+        // Every fine cell of the fine layers is covered.
+        for p in tank_points(&s, 0) {
+            let c = ((p.0.x / 0.01 - 0.5).round() as i64, (p.0.y / 0.01 - 0.5).round() as i64);
+            assert!(cells.binary_search(&c).is_ok(), "fine wall cell {c:?} not covered");
+        }
+        // The domain reaches the coarse layers.
+        assert!(domain(&s).min.x <= -0.06 + 1e-12 && domain(&s).min.y <= -0.06 + 1e-12);
+    }
+
+    #[test]
+    fn fluid_next_to_coarse_walls_starts_at_n0() {
+        // Coarse water on coarse walls (scenario 1), fine water on fine walls, and the fine
+        // water and fine walls next to the coarse walls' corner (Eq. 9 over the coarse walls'
+        // fictitious particles, which tile the fine lattice): every fluid particle more than
+        // two coarse kernels below the surface starts at n = n0 to round-off (1e-12), as do
+        // the wall particles beside the water.
+        let s = Scene::from_ron(COARSE_WALLS).unwrap();
+        let sim = crate::Simulation::new(&s, 1).unwrap();
+        let t = sim.world().resource::<crate::neighbours::ParticleTable>();
+        let n0 = sim.params().n0;
+        let (mut checked, mut walls) = (0, 0);
+        for i in 0..t.len() {
+            let x = t.pos[i];
+            let below = x.y < 0.2 - 0.1 && x.x < 0.4 && x.x > 0.0;
+            if (t.role[i] == Role::Fluid && below) || (t.role[i] == Role::Wall && x.y < 0.1 && x.x > -0.01 && x.x < 0.4) {
+                assert!((t.n[i] / n0 - 1.0).abs() < 1e-12, "{:?} at {x} (level {}): n/n0 = {}", t.role[i], t.level[i], t.n[i] / n0);
+                if t.role[i] == Role::Fluid { checked += 1 } else { walls += 1 }
+            }
+        }
+        assert!(checked > 100 && walls > 20, "{checked} fluid, {walls} wall particles checked");
+    }
+
+    #[test]
+    fn coarse_wall_boxes_are_validated() {
+        let bad = |from: &str, to: &str, field: &str| {
+            let text = COARSE_WALLS.replace(from, to);
+            assert_ne!(text, COARSE_WALLS, "{from:?} not found");
+            let e = Scene::from_ron(&text).unwrap().validate().unwrap_err().to_string();
+            assert!(e.contains(field), "expected {field:?} in: {e}");
+        };
+        bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 0", "tank.coarse_walls[0].level");
+        bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 2", "tank.coarse_walls[0].level");
+        bad("max_m: (0.2, 0.1)", "max_m: (0.21, 0.1)", "tank.coarse_walls[0].max_m.x");
+        bad("width_m: 0.4,", "width_m: 0.41,", "is not a whole number of the level's spacing");
+        bad("max_m: (0.2, 0.1), level: 1)]", "max_m: (0.2, 0.1), level: 1), (min_m: (0.1, -0.06), max_m: (0.3, 0.0), level: 1)]", "overlaps tank.coarse_walls[0]");
+        bad("(min_m: (-0.06, -0.06), max_m: (0.2, 0.1)", "(min_m: (0.1, 0.1), max_m: (0.2, 0.2)", "holds no wall or ghost particle");
+        bad("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.305, angle_deg: 45.0)),", "with a slope");
     }
 
     /// A 2 m x 1 m tank at 5 cm spacing with a 45 degree slope from x = 1.025 m, water 0.5 m

@@ -210,6 +210,35 @@ pub struct Tank {
     /// the tank (see `build`).
     #[serde(default)]
     pub slope: Option<Slope>,
+    /// Parts of the wall and ghost layers built at a coarser level (default none: every wall
+    /// on the finest level, the paper's layout). Where coarse fluid lies along a wall, a wall
+    /// of its own size needs no split (docs/method-choices.md, "Walls at the coarse level").
+    #[serde(default)]
+    pub coarse_walls: Vec<WallRegion>,
+}
+
+/// A box of the tank's wall and ghost layers built at `level`: the tank's layers are cut
+/// from that level's lattice (spacing `s`, cell corners on whole multiples of `s` from the
+/// tank's inner bottom-left corner; `wall_layers` wall and `ghost_layers` ghost layers of
+/// `s`), keeping the points inside the box; the finest lattice's wall and ghost points inside
+/// it are left out. The box's corners lie on whole multiples of `s` so that the two lattices'
+/// cells tile the wall without gaps or overlaps.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallRegion {
+    /// Lower-left corner, m (usually outside the tank, beyond the wall layers).
+    pub min_m: (f64, f64),
+    /// Upper-right corner, m.
+    pub max_m: (f64, f64),
+    /// Resolution level of the walls in the box (1 or more; `k` refers to `levels[k - 1]`).
+    pub level: u8,
+}
+
+impl WallRegion {
+    /// Whether `(x, y)` lies inside the box (lattice points never lie on its edges).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x > self.min_m.0 && x < self.max_m.0 && y > self.min_m.1 && y < self.max_m.1
+    }
 }
 
 /// A plane slope: its face rises from `(toe_x_m, 0)` at `angle_deg` to the right, and the
@@ -663,6 +692,7 @@ impl Scene {
         }
 
         self.validate_slope_and_bodies()?;
+        self.validate_coarse_walls()?;
         self.validate_time_stepping()?;
 
         let mut names: Vec<&str> = Vec::new();
@@ -796,6 +826,49 @@ impl Scene {
 
     /// The slope and the bodies: ranges, convexity, no lattice point on a face, bodies inside
     /// the water's region, coarse blocks clear of both.
+    fn validate_coarse_walls(&self) -> Result<(), SceneError> {
+        let t = &self.tank;
+        let l0 = self.numerics.spacing_m;
+        for (k, w) in t.coarse_walls.iter().enumerate() {
+            let place = format!("tank.coarse_walls[{k}]");
+            if w.level == 0 || w.level as usize > self.levels.len() {
+                return Err(SceneError::field(
+                    format!("{place}.level"),
+                    format!("must be a declared coarser level, 1 to {} (got {})", self.levels.len(), w.level),
+                ));
+            }
+            if t.slope.is_some() {
+                return Err(SceneError::field(&place, "coarse walls are not implemented for a tank with a slope yet"));
+            }
+            let s = l0 * self.spacing_ratio(w.level) as f64;
+            for (name, v) in [("tank.width_m", t.width_m), ("tank.height_m", t.height_m)] {
+                if whole_spacings(v, s).is_none() {
+                    return Err(SceneError::field(&place, format!("{name} = {v} m is not a whole number of the level's spacing {s} m")));
+                }
+            }
+            for (name, v) in [("min_m.x", w.min_m.0), ("min_m.y", w.min_m.1), ("max_m.x", w.max_m.0), ("max_m.y", w.max_m.1)] {
+                if !v.is_finite() || whole_spacings(v, s).is_none() {
+                    return Err(SceneError::field(
+                        format!("{place}.{name}"),
+                        format!("{v} m is not a whole number of the level's spacing {s} m (so that its wall cells tile with the finer ones)"),
+                    ));
+                }
+            }
+            if !(w.max_m.0 > w.min_m.0 && w.max_m.1 > w.min_m.1) {
+                return Err(SceneError::field(&place, "max_m must be above and to the right of min_m"));
+            }
+            for (m, o) in t.coarse_walls.iter().enumerate().take(k) {
+                if w.min_m.0.max(o.min_m.0) < w.max_m.0.min(o.max_m.0) && w.min_m.1.max(o.min_m.1) < w.max_m.1.min(o.max_m.1) {
+                    return Err(SceneError::field(&place, format!("overlaps tank.coarse_walls[{m}]")));
+                }
+            }
+            if !crate::build::tank_points(self, w.level).iter().any(|(c, _)| w.contains(c.x, c.y)) {
+                return Err(SceneError::field(&place, "holds no wall or ghost particle of the tank"));
+            }
+        }
+        Ok(())
+    }
+
     fn validate_slope_and_bodies(&self) -> Result<(), SceneError> {
         let l0 = self.numerics.spacing_m;
         let t = &self.tank;

@@ -37,11 +37,12 @@
 //!
 //! With more than two levels, each pair interacts at the scale `s_f(i)`, so a level meets a
 //! level two steps finer through the splitting to the finer one, as two levels do. Wall and
-//! ghost particles are on the finest level.
+//! ghost particles are on the finest level unless `tank.coarse_walls` puts them on a coarser
+//! one; they take part in the pair terms as fluid particles of their level do.
 
 use crate::components::Role;
 use crate::kernel::weight;
-use crate::neighbours::{BLOCK, CellGrid, PairList, ParticleTable, SKIN};
+use crate::neighbours::{BLOCK, CellGrid, PairBlock, PairList, ParticleTable, SKIN};
 use crate::operators::{gradient_prefactor, pressure_offset};
 use crate::params::MpsParams;
 use crate::scene::{CoarseSplit, FictitiousPressure, GradientCorrection, PressureGradientForm};
@@ -200,27 +201,6 @@ impl SelfTerms {
     }
 }
 
-/// The pair terms of one reference particle as the scan sums them, one array per field (the
-/// hydrostatic `h` and `hm` only when they are asked for).
-#[derive(Default)]
-struct Terms {
-    j: Vec<u32>,
-    w: Vec<f64>,
-    g: Vec<DVec2>,
-    h: Vec<DVec2>,
-    hm: Vec<DVec2>,
-}
-
-impl Terms {
-    fn clear(&mut self) {
-        self.j.clear();
-        self.w.clear();
-        self.g.clear();
-        self.h.clear();
-        self.hm.clear();
-    }
-}
-
 /// Rounded ratio of two levels' spacings, `alpha` (an integer by validation).
 #[inline]
 fn level_ratio(p: &MpsParams, coarse: usize, fine: usize) -> u32 {
@@ -234,6 +214,8 @@ struct Scan<'a> {
     ratio: f64,
     margin: f64,
     ghat: DVec2,
+    /// Whether the hydrostatic terms are kept (`FictitiousPressure::Hydrostatic`).
+    hydrostatic: bool,
     grid: &'a CellGrid,
     pos: &'a [DVec2],
     binned: &'a [DVec2],
@@ -246,15 +228,17 @@ impl Scan<'_> {
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
     /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
     /// neighbours (self pairs included) to `gain`; returns `scale` times its number density
-    /// (self term included).
+    /// (self term included). The terms go straight into the block `out`, the reference's
+    /// from `start` on; with the hydrostatic terms asked for, `h` into `out.h` and `hm` into
+    /// `out.hj` (sorted out by the caller).
     #[allow(clippy::too_many_arguments)]
-    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut Terms, mut gain: Option<&mut DVec3>) -> f64 {
+    fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut PairBlock, start: usize, mut gain: Option<&mut DVec3>) -> f64 {
         let (p, pos) = (&self.p, self.pos);
         let (xi, si) = (pos[i], p.spacing(li as u8));
         let s_f = p.spacing(lf as u8);
         let re_f = self.ratio * s_f;
         let alpha_i = level_ratio(p, li, lf);
-        let hydrostatic = self.ghat != DVec2::ZERO;
+        let hydrostatic = self.hydrostatic;
         let mut sum = 0.0;
         for lj in lf..p.levels {
             let sj = p.spacing(lj as u8);
@@ -278,7 +262,7 @@ impl Scan<'_> {
                             out.g.push(r * (w / r2) * scale);
                             if hydrostatic {
                                 out.h.push(DVec2::ZERO);
-                                out.hm.push(DVec2::ZERO);
+                                out.hj.push(DVec2::ZERO);
                             }
                         }
                     }
@@ -297,14 +281,14 @@ impl Scan<'_> {
                     {
                         *b += t.b * scale;
                     }
-                    let existing = if merge { out.j.iter().position(|&k| k as usize == j) } else { None };
+                    let existing = if merge { out.j[start..].iter().position(|&k| k as usize == j).map(|e| start + e) } else { None };
                     match existing {
                         Some(e) => {
                             out.w[e] += t.w * scale;
                             out.g[e] += t.g * scale;
                             if hydrostatic {
                                 out.h[e] += t.h * scale;
-                                out.hm[e] += t.hm * scale;
+                                out.hj[e] += t.hm * scale;
                             }
                         }
                         None => {
@@ -313,7 +297,7 @@ impl Scan<'_> {
                             out.g.push(t.g * scale);
                             if hydrostatic {
                                 out.h.push(t.h * scale);
-                                out.hm.push(t.hm * scale);
+                                out.hj.push(t.hm * scale);
                             }
                         }
                     }
@@ -356,7 +340,7 @@ pub fn number_density_mr(
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
-    let scan = Scan { p, ratio, margin, ghat, grid: &grid, pos, binned, role, selfs: &selfs };
+    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, selfs: &selfs };
     let outputs =
         t.n.par_chunks_mut(BLOCK)
             .zip(t.gradient_gain.par_chunks_mut(BLOCK))
@@ -372,7 +356,6 @@ pub fn number_density_mr(
         blk.h.clear();
         blk.hj.clear();
         blk.offsets.push(0);
-        let mut local = Terms::default();
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             *n_i = 0.0;
@@ -435,30 +418,30 @@ pub fn number_density_mr(
             scale_out[k] = lf as u8;
             weight_out[k] = lambda;
             base_out[k] = base as u8;
-            local.clear();
+            let start = blk.j.len();
             let mut n = 0.0;
             // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
             let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
             if lambda < 1.0 {
-                n += scan.route(i, li, base, 1.0 - lambda, false, &mut local, wants_gain.then_some(&mut gain));
+                n += scan.route(i, li, base, 1.0 - lambda, false, blk, start, wants_gain.then_some(&mut gain));
             }
             if lambda > 0.0 {
-                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut local, wants_gain.then_some(&mut gain));
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, blk, start, wants_gain.then_some(&mut gain));
             }
             *n_i = n;
             gain_out[k] = gain;
-            blk.j.extend_from_slice(&local.j);
-            blk.w.extend_from_slice(&local.w);
-            blk.g.extend_from_slice(&local.g);
+            // h and hm as the pressure gradient wants them: both parts apart (`split_h`:
+            // the reference's offsets' part in `h`, the neighbour's in `hj`), or the form's one.
             if split_h {
-                blk.h.extend(local.h.iter().zip(&local.hm).map(|(h, hm)| *h - *hm));
-                blk.hj.extend_from_slice(&local.hm);
+                for e in start..blk.j.len() {
+                    blk.h[e] -= blk.hj[e];
+                }
             } else if hydrostatic {
-                blk.h.extend_from_slice(match p.pressure_gradient {
-                    PressureGradientForm::Symmetric => &local.h,
-                    PressureGradientForm::MinimumPressure => &local.hm,
-                });
+                if p.pressure_gradient == PressureGradientForm::MinimumPressure {
+                    blk.h[start..].copy_from_slice(&blk.hj[start..]);
+                }
+                blk.hj.truncate(start);
             }
             blk.offsets.push(blk.j.len() as u32);
         }
