@@ -9,7 +9,10 @@ use mrmps_engine::Simulation;
 use mrmps_engine::components::{Position, Pressure, Velocity};
 
 fn state(name: &str, threads: usize, steps: u64) -> Vec<u64> {
-    let mut scene = common::scene(name);
+    state_of(common::scene(name), threads, steps)
+}
+
+fn state_of(mut scene: mrmps_engine::scene::Scene, threads: usize, steps: u64) -> Vec<u64> {
     scene.numerics.spacing_m *= 2.0;
     scene.validate().unwrap();
     let mut sim = Simulation::new(&scene, threads).unwrap();
@@ -29,4 +32,16 @@ fn one_and_two_threads_give_the_same_bits() {
         let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
         assert_eq!(differing, 0, "{name}: {differing} values differ between 1 and 2 threads");
     }
+}
+
+/// The same with per-level time steps (the coarse particles away from the interface hold their
+/// terms on odd steps; 151 steps end on one).
+#[test]
+fn one_and_two_threads_give_the_same_bits_with_per_level_time_steps() {
+    let mut scene = common::scene("dam_break_mr.ron");
+    scene.numerics.time_stepping = mrmps_engine::scene::TimeStepping::PerLevel;
+    let (a, b) = (state_of(scene.clone(), 1, 151), state_of(scene, 2, 151));
+    assert_eq!(a.len(), b.len());
+    let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    assert_eq!(differing, 0, "per-level time steps: {differing} values differ between 1 and 2 threads");
 }

@@ -100,8 +100,16 @@ fn mutate(rng: &mut Rng, text: &str) -> String {
 
 #[test]
 fn mutated_scenes_never_panic_and_every_rejection_is_one_line_naming_its_place() {
-    let names =
-        ["dam_break.ron", "dam_break_mr.ron", "dam_break_mr_walls.ron", "still_water.ron", "still_water_mr.ron", "still_water_3level.ron", "landslide.ron", "landslide_mr.ron"];
+    let names = [
+        "dam_break.ron",
+        "dam_break_mr.ron",
+        "dam_break_mr_walls.ron",
+        "still_water.ron",
+        "still_water_mr.ron",
+        "still_water_3level.ron",
+        "landslide.ron",
+        "landslide_mr.ron",
+    ];
     let (mut rejected, mut accepted, mut built) = (0, 0, 0);
     for (k, name) in names.iter().enumerate() {
         let text = std::fs::read_to_string(common::root().join("scenes").join(name)).unwrap();

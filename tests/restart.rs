@@ -19,8 +19,12 @@ fn state(sim: &mut Simulation) -> (Vec<u64>, f64, f64, u64) {
 }
 
 fn check(name: &str, first: u64, total: u64) {
-    let text = std::fs::read_to_string(common::root().join("scenes").join(name)).unwrap();
-    let scene = common::scene(name);
+    check_text(name, &std::fs::read_to_string(common::root().join("scenes").join(name)).unwrap(), first, total);
+}
+
+fn check_text(name: &str, text: &str, first: u64, total: u64) {
+    let scene = mrmps_engine::scene::Scene::from_ron(text).unwrap();
+    scene.validate().unwrap();
     let mut straight = Simulation::new(&scene, 2).unwrap();
     for _ in 0..total {
         straight.step().unwrap();
@@ -29,7 +33,7 @@ fn check(name: &str, first: u64, total: u64) {
     for _ in 0..first {
         before.step().unwrap();
     }
-    let bytes = before.checkpoint(&text);
+    let bytes = before.checkpoint(text);
     drop(before);
     let (_, _, mut resumed) = Simulation::resume(&bytes, 1).unwrap();
     assert_eq!(resumed.steps(), first);
@@ -49,4 +53,15 @@ fn check(name: &str, first: u64, total: u64) {
 fn a_resumed_run_ends_bitwise_where_the_uninterrupted_one_ends() {
     check("dam_break_mr.ron", 120, 240);
     check("landslide.ron", 300, 760);
+}
+
+/// With per-level time steps the held coarse particles carry their pressure gradient and
+/// correction matrix across the checkpoint (version 3): restarted at an odd step, when the
+/// coarse particles away from the interface hold their terms.
+#[test]
+fn a_resumed_run_with_per_level_time_steps_ends_bitwise_where_the_uninterrupted_one_ends() {
+    let text = std::fs::read_to_string(common::root().join("scenes/dam_break_mr.ron")).unwrap();
+    let text = text.replacen("numerics: (", "numerics: (\n        time_stepping: PerLevel,", 1);
+    assert!(text.contains("PerLevel"));
+    check_text("dam_break_mr.ron with time_stepping: PerLevel", &text, 121, 240);
 }

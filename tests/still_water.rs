@@ -36,10 +36,37 @@ fn still_water_with_three_levels_holds_the_same_bounds() {
     still_water("still_water_3level.ron");
 }
 
+/// Issue 13: the same bounds with per-level time steps (`time_stepping: PerLevel`). In
+/// still_water_mr and still_water_3level every coarse particle is split, blended or next to
+/// one at every step (the coarse layers lie on the fine bottom), so nothing is held and the
+/// results are those of the global step (the held share is printed: 0). With the walls beside
+/// the coarse layer at its level (`tank.coarse_walls`) the coarse rows between the bottom and
+/// the interface hold their terms on some odd steps (printed share 0.01); that layout is the
+/// test of the held path. Without per-level steps it measures a surface 1.09 spacings off at
+/// its worst (2026-12-16, `still_metrics` on the same scene; docs/method-choices.md), above
+/// the bound, so it is not a shipped scene.
+#[test]
+fn still_water_with_per_level_time_steps_holds_the_same_bounds() {
+    use mrmps_engine::scene::{TimeStepping, WallRegion};
+    for name in ["still_water_mr.ron", "still_water_3level.ron"] {
+        let mut scene = common::scene(name);
+        scene.numerics.time_stepping = TimeStepping::PerLevel;
+        check(&format!("{name}, PerLevel"), &scene);
+    }
+    let mut scene = common::scene("still_water_mr.ron");
+    scene.numerics.time_stepping = TimeStepping::PerLevel;
+    scene.tank.coarse_walls = vec![WallRegion { min_m: (-0.03, -0.03), max_m: (0.43, 0.08), level: 1 }];
+    scene.validate().unwrap();
+    check("still_water_mr.ron with coarse walls, PerLevel", &scene);
+}
+
 fn still_water(name: &str) {
-    let scene = common::scene(name);
+    check(name, &common::scene(name));
+}
+
+fn check(name: &str, scene: &mrmps_engine::scene::Scene) {
     let l0 = scene.numerics.spacing_m;
-    let f = validation::still_water(&scene, 2).unwrap_or_else(|e| panic!("{e}"));
+    let f = validation::still_water(scene, 2).unwrap_or_else(|e| panic!("{e}"));
     let err = f.probe_error();
     println!(
         "{name}: probe {:.1} Pa vs rho g h {:.1} Pa ({:+.2} %), surface within {:.2} l0 (worst at t = {:.2} s), largest speed after 1 s {:.3} m/s, at 2 s {:.3} m/s, fluid momentum at 2 s ({:.2e}, {:.2e}) kg m/s per m",
@@ -52,6 +79,10 @@ fn still_water(name: &str) {
         f.final_max_speed,
         f.momentum.x,
         f.momentum.y
+    );
+    println!(
+        "{name}: fluid kinetic energy at 2 s {:.2e} J/m (largest after 1 s {:.2e}), held share of the particle-steps {:.2}",
+        f.kinetic_energy, f.max_kinetic_energy_after_1s, f.held_share
     );
     assert!(f.late_samples >= 40, "{} samples in the last 0.5 s", f.late_samples);
     assert!(err.abs() < 0.03, "hydrostatic error {:.2} %", 100.0 * err);

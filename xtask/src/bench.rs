@@ -56,8 +56,10 @@ fn whole_run(scene: &Scene, threads: usize, until: f64) -> std::result::Result<T
 /// `cargo xtask bench-mr [--repeat N] [--only TEXT]`: the whole paper cases, single against
 /// multi-resolution, in this process on 2 threads: the dam break to 0.3 s (`dam_break` against
 /// `dam_break_mr`, `dam_break_mr` without the coarse gradient correction, what it costs, and
-/// `dam_break_mr_walls`, the same with the walls beside the large particles at their level) and
-/// the landslide to 2.5 s (`landslide` against `landslide_mr`). Every scene runs N times (default
+/// `dam_break_mr_walls`, the same with the walls beside the large particles at their level, and
+/// both with per-level time steps) and the landslide to 2.5 s (`landslide` against
+/// `landslide_mr`, with per-level time steps, with its coarse block's walls at its level, and
+/// with both). Every scene runs N times (default
 /// 2), the rounds one after the other so that a slow spell of the shared machine hits all of
 /// them; the table gives each run's wall time, the better of them and its ratio to the
 /// single-resolution run's better one, then the seconds per stage of each scene's better run.
@@ -72,8 +74,17 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
         }
     }
     let load = |name: &str| Scene::load(&crate::root().join("scenes").join(name)).map_err(|e| e.to_string());
+    use mrmps_engine::scene::{GradientCorrection, TimeStepping, WallRegion};
     let mut mr_off = load("dam_break_mr.ron")?;
-    mr_off.numerics.gradient_correction = mrmps_engine::scene::GradientCorrection::Off;
+    mr_off.numerics.gradient_correction = GradientCorrection::Off;
+    let per_level = |mut s: Scene| {
+        s.numerics.time_stepping = TimeStepping::PerLevel;
+        s
+    };
+    // landslide_mr with the walls beside its coarse block at its level: the left wall and the
+    // bottom up to 0.1 m short of the block's end (clear of the slope's layers at the toe).
+    let mut slide_walls = load("landslide_mr.ron")?;
+    slide_walls.tank.coarse_walls = vec![WallRegion { min_m: (-0.15, -0.15), max_m: (2.8, 1.5), level: 1 }];
     // (case, until s, single-resolution scene, multi-resolution variants)
     let cases: Vec<(&str, f64, (String, Scene), Vec<(String, Scene)>)> = vec![
         (
@@ -83,10 +94,22 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
             vec![
                 ("dam_break_mr".into(), load("dam_break_mr.ron")?),
                 ("dam_break_mr, correction Off".into(), mr_off),
+                ("dam_break_mr, PerLevel".into(), per_level(load("dam_break_mr.ron")?)),
                 ("dam_break_mr_walls".into(), load("dam_break_mr_walls.ron")?),
+                ("dam_break_mr_walls, PerLevel".into(), per_level(load("dam_break_mr_walls.ron")?)),
             ],
         ),
-        ("landslide to 2.5 s", 2.5, ("landslide".into(), load("landslide.ron")?), vec![("landslide_mr".into(), load("landslide_mr.ron")?)]),
+        (
+            "landslide to 2.5 s",
+            2.5,
+            ("landslide".into(), load("landslide.ron")?),
+            vec![
+                ("landslide_mr".into(), load("landslide_mr.ron")?),
+                ("landslide_mr, PerLevel".into(), per_level(load("landslide_mr.ron")?)),
+                ("landslide_mr, coarse walls".into(), slide_walls.clone()),
+                ("landslide_mr, coarse walls, PerLevel".into(), per_level(slide_walls)),
+            ],
+        ),
     ];
     let cases: Vec<_> = cases.into_iter().filter(|c| only.as_ref().is_none_or(|o| c.0.contains(o.as_str()))).collect();
     println!("whole runs, single against multi-resolution, 2 threads, release build, {repeat} rounds");
@@ -100,14 +123,14 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
         }
     }
     let walls = |runs: &[Timing]| runs.iter().map(|r| format!("{:.2}", r.wall)).collect::<Vec<_>>().join(" / ");
-    println!("\n{:<20} {:<30} {:>9} {:>7} {:>22} {:>8} {:>8}", "case", "scene", "particles", "steps", "wall [s] per round", "best", "vs SR");
+    println!("\n{:<20} {:<38} {:>9} {:>7} {:>22} {:>8} {:>8}", "case", "scene", "particles", "steps", "wall [s] per round", "best", "vs SR");
     for (k, (case, _, sr, mrs)) in cases.iter().enumerate() {
         let sr_best = results[k][0].iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
         for (j, (name, _)) in std::iter::once(sr).chain(mrs.iter()).enumerate() {
             let runs = &results[k][j];
             let b = runs.iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
             println!(
-                "{:<20} {:<30} {:>9} {:>7} {:>22} {:>8.2} {:>7.2}x",
+                "{:<20} {:<38} {:>9} {:>7} {:>22} {:>8.2} {:>7.2}x",
                 if j == 0 { *case } else { "" },
                 name,
                 runs[0].particles,
@@ -124,13 +147,13 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
         let bests: Vec<&Timing> = results[k].iter().map(|runs| runs.iter().min_by(|a, b| a.wall.total_cmp(&b.wall)).unwrap()).collect();
         print!("{case:<20} {:>18}", "stage");
         for n in &names {
-            print!(" {:>30}", n);
+            print!(" {:>38}", n);
         }
         println!();
         for (i, (stage, _)) in bests[0].stages.iter().enumerate() {
             print!("{:<20} {stage:>18}", "");
             for b in &bests {
-                print!(" {:>30.3}", b.stages[i].1);
+                print!(" {:>38.3}", b.stages[i].1);
             }
             println!();
         }

@@ -74,7 +74,7 @@ pub fn grouped_bars(path: &Path, title: &str, y_label: &str, groups: &[String], 
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(err)?;
-    let colours = &PALETTE[..3];
+    let colours = &PALETTE[..];
     let width = 0.8 / series.len() as f64;
     for (s, (name, values)) in series.iter().enumerate() {
         let colour = colours[s % colours.len()];

@@ -43,11 +43,16 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22}",
         "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "Z lead on M&M, T>=0.8"
     );
+    // The single-resolution fronts at 2 l0 and l0, which the multi-resolution runs are compared with.
+    let mut sr_fronts = Vec::new();
     for factor in [4.0, 2.0, 1.0] {
         let mut s = scene.clone();
         s.numerics.spacing_m *= factor;
         s.validate().map_err(|e| e.to_string())?;
         let (front, steps, particles, wall) = front_series(&s, 2)?;
+        if factor <= 2.0 {
+            sr_fronts.push(front.clone());
+        }
         let zt = front_dimensionless(&front, A, G);
         let (rm, nm) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, nk) = rms_against(&zt, &ko, T_MAX)?;
@@ -79,24 +84,26 @@ pub fn run(_args: &[String]) -> Result<(), String> {
 
     // Multi-resolution: the same comparison, and the largest distance from the single-resolution
     // front at the same resolution.
-    for name in ["dam_break_mr", "dam_break_mr_walls"] {
-        let mr = Scene::load(&root.join(format!("scenes/{name}.ron"))).map_err(|e| e.to_string())?;
-        println!("\n{name} (alpha = 2) against dam_break at the same spacing:");
+    for (name, per_level) in [("dam_break_mr", false), ("dam_break_mr", true), ("dam_break_mr_walls", false), ("dam_break_mr_walls", true)] {
+        let mut mr = Scene::load(&root.join(format!("scenes/{name}.ron"))).map_err(|e| e.to_string())?;
+        if per_level {
+            mr.numerics.time_stepping = mrmps_engine::scene::TimeStepping::PerLevel;
+        }
+        let label = if per_level { format!("{name} with time_stepping: PerLevel") } else { name.to_string() };
+        println!("\n{label} (alpha = 2) against dam_break at the same spacing:");
         println!(
             "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>16}",
             "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "max |Z_MR-Z_SR|"
         );
-        for factor in [2.0, 1.0] {
-            let (mut s_mr, mut s_sr) = (mr.clone(), scene.clone());
+        for (factor, front_sr) in [2.0, 1.0].into_iter().zip(&sr_fronts) {
+            let mut s_mr = mr.clone();
             s_mr.numerics.spacing_m *= factor;
-            s_sr.numerics.spacing_m *= factor;
             s_mr.validate().map_err(|e| e.to_string())?;
             let (front, steps, particles, wall) = front_series(&s_mr, 2)?;
-            let (front_sr, ..) = front_series(&s_sr, 2)?;
             let zt = front_dimensionless(&front, A, G);
             let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
             let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-            let dev = front.iter().zip(&front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+            let dev = front.iter().zip(front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
             println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
         }
     }

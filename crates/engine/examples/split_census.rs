@@ -41,4 +41,9 @@ fn main() {
     for (name, (n, e)) in ["finest level", "coarse, unsplit", "coarse, blended", "coarse, split"].iter().zip(c) {
         println!("{name:>16}: {n:>6} particles, {:.1} pairs each", e as f64 / n.max(1) as f64);
     }
+    if !t.active.is_empty() {
+        // Per-level time steps: the slots that held their terms at the last step.
+        let held = (0..t.len()).filter(|&i| !t.active[i]).count();
+        println!("  held last step: {held:>6} particles (per-level time steps, step {})", sim.steps() - 1);
+    }
 }

@@ -93,9 +93,10 @@ pub(crate) fn tank_points(scene: &Scene, level: u8) -> Vec<(DVec2, Role)> {
     let s = scene.numerics.spacing_m * scene.spacing_ratio(level) as f64;
     let centre = |i: i64, j: i64| DVec2::new((i as f64 + 0.5) * s, (j as f64 + 0.5) * s);
     let t = &scene.tank;
-    let (Some(nx), Some(ny)) = (whole_spacings(t.width_m, s), whole_spacings(t.height_m, s)) else {
-        return Vec::new();
-    };
+    // Whole spacings of the level; where the tank is not (a coarse lattice), the right wall and
+    // the top are left where the whole spacings end, and validation keeps the boxes off them.
+    let whole = |v: f64| whole_spacings(v, s).unwrap_or((v / s).floor() as i64);
+    let (nx, ny) = (whole(t.width_m), whole(t.height_m));
     let layers = (t.wall_layers + t.ghost_layers) as i64;
     let role_of_layer = |k: i64| {
         if k < t.wall_layers as i64 { Role::Wall } else { Role::Ghost }
@@ -175,6 +176,7 @@ pub fn domain(scene: &Scene) -> Domain {
         min: DVec2::new(-thick, -thick),
         max: DVec2::new(t.width_m + thick, t.height_m + headroom),
         slope: t.slope,
+        slope_sin_cos: t.slope.map(|s| s.angle_deg.to_radians().sin_cos()),
         inner_width: t.width_m,
         wall_height: t.height_m,
         wall_tolerance: l0,
@@ -334,10 +336,25 @@ mod tests {
         bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 0", "tank.coarse_walls[0].level");
         bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 2", "tank.coarse_walls[0].level");
         bad("max_m: (0.2, 0.1)", "max_m: (0.21, 0.1)", "tank.coarse_walls[0].max_m.x");
-        bad("width_m: 0.4,", "width_m: 0.41,", "is not a whole number of the level's spacing");
-        bad("max_m: (0.2, 0.1), level: 1)]", "max_m: (0.2, 0.1), level: 1), (min_m: (0.1, -0.06), max_m: (0.3, 0.0), level: 1)]", "overlaps tank.coarse_walls[0]");
+        // A tank that is not whole coarse spacings wide: boxes must stay inside it.
+        let narrow = COARSE_WALLS.replace("width_m: 0.4,", "width_m: 0.41,");
+        Scene::from_ron(&narrow).unwrap().validate().unwrap();
+        let e = Scene::from_ron(&narrow.replace("max_m: (0.2, 0.1)", "max_m: (0.46, 0.1)")).unwrap().validate().unwrap_err().to_string();
+        assert!(e.contains("reaches past tank.width_m"), "{e}");
+        bad(
+            "max_m: (0.2, 0.1), level: 1)]",
+            "max_m: (0.2, 0.1), level: 1), (min_m: (0.1, -0.06), max_m: (0.3, 0.0), level: 1)]",
+            "overlaps tank.coarse_walls[0]",
+        );
         bad("(min_m: (-0.06, -0.06), max_m: (0.2, 0.1)", "(min_m: (0.1, 0.1), max_m: (0.2, 0.2)", "holds no wall or ghost particle");
-        bad("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.305, angle_deg: 45.0)),", "with a slope");
+        let sloped = COARSE_WALLS.replace("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.325, angle_deg: 45.0)),");
+        let e = Scene::from_ron(&sloped.replace("max_m: (0.2, 0.1)", "max_m: (0.4, 0.1)")).unwrap().validate().unwrap_err().to_string();
+        assert!(e.contains("reaches the slope's layers"), "{e}");
+        // A box clear of the slope is fine.
+        let text = COARSE_WALLS
+            .replace("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.325, angle_deg: 45.0)),")
+            .replace("max_m: (0.4, 0.2))", "max_m: (0.32, 0.2))");
+        Scene::from_ron(&text).unwrap().validate().unwrap();
     }
 
     /// A 2 m x 1 m tank at 5 cm spacing with a 45 degree slope from x = 1.025 m, water 0.5 m

@@ -7,14 +7,18 @@
 //! with the scene's text, so that it is all `mrmps resume` needs:
 //!
 //! ```text
-//! "MRMPSCK1"  u32 version (2)  u64 len + scene RON (UTF-8)
+//! "MRMPSCK1"  u32 version (3)  u64 len + scene RON (UTF-8)
 //! f64 time  f64 dt  u64 step  f64 probes.next_due  u64 channels, u64 next_profile each
 //! u64 particles, then per particle: f64 x, y, u, v, p, n; u8 free_surface, level, role
+//! scenes with per-level time steps only, per particle: f64 grad_p x, y; correction xx, xy, yx, yy
 //! u64 CRC-64/XZ of every byte before it
 //! ```
 //!
 //! Pressure, `n` and the free-surface flag are stored too, so that the outputs of a resumed run
-//! at its first frame equal those of the uninterrupted one.
+//! at its first frame equal those of the uninterrupted one. With per-level time steps
+//! (version 3) a coarse particle's next steps also use its held pressure gradient and
+//! correction matrix ([`crate::components::HeldTerms`]), and its `n` and `P`, which a step
+//! does not rebuild for it: they are stored as well.
 //!
 //! The checksum (version 2) makes a damaged file fail to resume instead of continuing from an
 //! altered state: a CRC detects every change of one byte, and every burst of up to 64 bits, for
@@ -22,14 +26,14 @@
 //! still read.
 
 use crate::Simulation;
-use crate::components::{FreeSurface, Level, NumberDensity, Position, Pressure, Role, Velocity};
+use crate::components::{FreeSurface, HeldTerms, Level, NumberDensity, Position, Pressure, Role, Velocity};
 use crate::params::SimClock;
 use crate::probes::Probes;
-use crate::scene::Scene;
-use glam::DVec2;
+use crate::scene::{Scene, TimeStepping};
+use glam::{DMat2, DVec2};
 
 const MAGIC: &[u8; 8] = b"MRMPSCK1";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// CRC-64/XZ (ECMA-182 polynomial, reflected, as `xz` uses): table of the byte-wise update.
 const CRC64_TABLE: [u64; 256] = {
@@ -110,6 +114,13 @@ impl Simulation {
             }
             out.extend_from_slice(&[u8::from(r.free_surface), r.level, r.role.code()]);
         }
+        let world = self.world_mut();
+        for h in world.query::<&HeldTerms>().iter(world) {
+            let c = h.correction;
+            for v in [h.grad_p.x, h.grad_p.y, c.x_axis.x, c.x_axis.y, c.y_axis.x, c.y_axis.y] {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
         let sum = crc64(&out);
         out.extend_from_slice(&sum.to_le_bytes());
         out
@@ -124,12 +135,12 @@ impl Simulation {
             return Err("not an mrmps checkpoint".into());
         }
         let version = r.u32()?;
-        if version != VERSION && version != 1 {
-            return Err(format!("checkpoint version {version}, this mrmps reads versions 1 and {VERSION}"));
+        if !(1..=VERSION).contains(&version) {
+            return Err(format!("checkpoint version {version}, this mrmps reads versions 1 to {VERSION}"));
         }
-        // Version 2 ends with the checksum of everything before it: checked before any field
-        // is read, so that no damaged value is ever used.
-        let bytes = if version == VERSION {
+        // Versions 2 and 3 end with the checksum of everything before it: checked before any
+        // field is read, so that no damaged value is ever used.
+        let bytes = if version >= 2 {
             let Some(body_len) = bytes.len().checked_sub(8).filter(|&l| l >= r.at) else {
                 return Err("checkpoint is truncated".into());
             };
@@ -168,6 +179,17 @@ impl Simulation {
             let (fs, level, role) = (r.u8()?, r.u8()?, r.u8()?);
             state.push((v, fs != 0, level, role));
         }
+        let per_level = scene.numerics.time_stepping == TimeStepping::PerLevel && !scene.levels.is_empty();
+        let mut held = Vec::new();
+        if per_level {
+            if version < 3 {
+                return Err(format!("checkpoint version {version} cannot hold per-level time steps"));
+            }
+            for _ in 0..n {
+                let v: Vec<f64> = (0..6).map(|_| r.f64()).collect::<Result<_, _>>()?;
+                held.push(HeldTerms { grad_p: DVec2::new(v[0], v[1]), correction: DMat2::from_cols(DVec2::new(v[2], v[3]), DVec2::new(v[4], v[5])) });
+            }
+        }
         if r.at != bytes.len() {
             return Err("checkpoint has trailing bytes".into());
         }
@@ -182,6 +204,9 @@ impl Simulation {
             p.0 = v[4];
             nd.0 = v[5];
             f.0 = fs;
+        }
+        for (mut h, v) in world.query::<&mut HeldTerms>().iter_mut(world).zip(held) {
+            *h = v;
         }
         *world.resource_mut::<SimClock>() = SimClock { time, dt, step };
         let mut probes = world.resource_mut::<Probes>();
@@ -269,6 +294,19 @@ mod tests {
         v1[8..12].copy_from_slice(&1u32.to_le_bytes());
         let (_, _, mut resumed) = Simulation::resume(&v1, 1).unwrap();
         assert_eq!(resumed.checkpoint(SMALL), v2);
+    }
+
+    #[test]
+    fn version_2_files_are_still_read() {
+        // Version 3 adds the held terms of per-level time steps only; for other scenes a
+        // version 2 file is the same bytes with its own version number and checksum.
+        let v3 = small_checkpoint();
+        let mut v2 = v3[..v3.len() - 8].to_vec();
+        v2[8..12].copy_from_slice(&2u32.to_le_bytes());
+        let sum = crc64(&v2);
+        v2.extend_from_slice(&sum.to_le_bytes());
+        let (_, _, mut resumed) = Simulation::resume(&v2, 1).unwrap();
+        assert_eq!(resumed.checkpoint(SMALL), v3);
     }
 
     #[test]

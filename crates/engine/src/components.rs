@@ -88,6 +88,24 @@ impl Role {
     }
 }
 
+/// What a particle keeps between the evaluations of its level with per-level time steps
+/// (`TimeStepping::PerLevel`; only those scenes' particles have it): its pressure gradient,
+/// Pa/m, applied again on the steps it does not evaluate, and its gradient-correction matrix,
+/// which its neighbours' pair terms use.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct HeldTerms {
+    /// Pressure gradient of the last evaluation, Pa/m.
+    pub grad_p: DVec2,
+    /// Gradient-correction matrix of the last evaluation (identity where not corrected).
+    pub correction: glam::DMat2,
+}
+
+impl Default for HeldTerms {
+    fn default() -> Self {
+        Self { grad_p: DVec2::ZERO, correction: glam::DMat2::IDENTITY }
+    }
+}
+
 /// Everything a particle is spawned with.
 #[derive(Bundle, Clone, Copy, Debug)]
 pub struct ParticleBundle {

@@ -67,6 +67,10 @@ pub struct ParticleTable {
     /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).
     /// Empty otherwise.
     pub gradient_correction: Vec<glam::DMat2>,
+    /// Multi-resolution scenes with per-level time steps: whether the slot evaluates its number
+    /// density, pressure and pressure gradient this step (`systems::per_level`). Empty otherwise
+    /// (every slot evaluates).
+    pub active: Vec<bool>,
     /// Grid cell the slot was binned in.
     pub cell: Vec<u32>,
     /// Position at binning, m (for the skin check).
@@ -90,31 +94,46 @@ impl ParticleTable {
 /// Cells scanned on each side of a particle's own cell, for pairs of its own level.
 pub const REACH: u32 = 2;
 
-/// The grid of one resolution level: cells of `re_level (1 + SKIN) / REACH`, numbered from
-/// `first` in the global cell numbering.
+/// The grid of one resolution level: cells of `re_level (1 + SKIN) / REACH` on a lattice over
+/// the whole domain, of which only a window (the cells of the level's particles' bounding
+/// box, refitted at every binning) is numbered, from `first` in the global cell numbering.
+/// The window keeps the bookkeeping per step proportional to where the level's particles
+/// are, not to the domain (issue 13: an extended tank's fine level covers a tenth of it).
 #[derive(Debug, Default, Clone, Copy)]
 pub struct GridLevel {
-    /// Lower-left corner of cell (0, 0), m.
+    /// Lower-left corner of the domain lattice's cell (0, 0), m.
     pub origin: DVec2,
     /// Cell width, m.
     pub cell: f64,
-    /// Cells along x.
+    /// Cells of the window along x.
     pub nx: u32,
-    /// Cells along y.
+    /// Cells of the window along y.
     pub ny: u32,
-    /// Global number of this level's cell (0, 0).
+    /// Global number of the window's cell (0, 0).
     pub first: u32,
+    /// Domain lattice cells along x and y.
+    pub full: (u32, u32),
+    /// Domain lattice coordinates of the window's cell (0, 0).
+    pub offset: (u32, u32),
 }
 
 impl GridLevel {
-    /// Local cell coordinates of `p`, clamped to the grid (particles outside the domain still
-    /// bin; the health check stops the run for them).
+    /// Coordinates of `p` on the domain lattice, clamped to it (particles outside the domain
+    /// still bin; the health check stops the run for them).
+    #[inline]
+    fn lattice_coords(&self, p: DVec2) -> (u32, u32) {
+        let q = (p - self.origin) / self.cell;
+        ((q.x.max(0.0) as u32).min(self.full.0 - 1), (q.y.max(0.0) as u32).min(self.full.1 - 1))
+    }
+
+    /// Window cell coordinates of `p`, clamped to the window. Every slot of the level lies in
+    /// it; a point outside it is given the nearest window cell, and a scan of the cells
+    /// around that covers every window cell of the scan around its own (those outside the
+    /// window are empty).
     #[inline]
     pub fn coords(&self, p: DVec2) -> (u32, u32) {
-        let q = (p - self.origin) / self.cell;
-        let cx = (q.x.max(0.0) as u32).min(self.nx - 1);
-        let cy = (q.y.max(0.0) as u32).min(self.ny - 1);
-        (cx, cy)
+        let (cx, cy) = self.lattice_coords(p);
+        (cx.saturating_sub(self.offset.0).min(self.nx - 1), cy.saturating_sub(self.offset.1).min(self.ny - 1))
     }
 }
 
@@ -129,6 +148,11 @@ pub struct CellGrid {
     pub cell_start: Vec<u32>,
     /// How many times the grid was built (for reports).
     pub builds: u64,
+    /// Multi-resolution scenes: per level, the summed-area table of its
+    /// slots per cell (`(nx + 1) x (ny + 1)`, entry `(x, y)` the slots in cells `[0, x) x
+    /// [0, y)`), so that whether any slot of a finer level lies in a block of cells is four
+    /// look-ups ([`CellGrid::any_in_block`]). Empty otherwise.
+    pub counts: Vec<Vec<u32>>,
 }
 
 impl CellGrid {
@@ -143,10 +167,78 @@ impl CellGrid {
             let size = domain.max - domain.min + DVec2::splat(2.0 * cell);
             let nx = ((size.x / cell).ceil() as u32).max(1);
             let ny = ((size.y / cell).ceil() as u32).max(1);
-            levels.push(GridLevel { origin, cell, nx, ny, first });
+            levels.push(GridLevel { origin, cell, nx, ny, first, full: (nx, ny), offset: (0, 0) });
             first += nx * ny;
         }
-        Self { levels, cell_start: vec![0; first as usize + 1], builds: 0 }
+        Self { levels, cell_start: vec![0; first as usize + 1], builds: 0, counts: Vec::new() }
+    }
+
+    /// Fits every level's window to the cells of its slots' positions (`level[k]`, `pos[k]`)
+    /// and renumbers the cells. Cells keep their order (level, then row, then column), so the
+    /// slots sort exactly as on the whole domain's grid.
+    fn fit(&mut self, level: &[u8], pos: &[DVec2]) {
+        let n = self.levels.len();
+        let mut lo = vec![(u32::MAX, u32::MAX); n];
+        let mut hi = vec![(0u32, 0u32); n];
+        for (l, p) in level.iter().zip(pos) {
+            let l = *l as usize;
+            let (cx, cy) = self.levels[l].lattice_coords(*p);
+            lo[l] = (lo[l].0.min(cx), lo[l].1.min(cy));
+            hi[l] = (hi[l].0.max(cx), hi[l].1.max(cy));
+        }
+        let mut first = 0;
+        for (l, g) in self.levels.iter_mut().enumerate() {
+            if lo[l].0 == u32::MAX {
+                // No slot on this level: one empty cell.
+                (g.offset, g.nx, g.ny) = ((0, 0), 1, 1);
+            } else {
+                (g.offset, g.nx, g.ny) = (lo[l], hi[l].0 - lo[l].0 + 1, hi[l].1 - lo[l].1 + 1);
+            }
+            g.first = first;
+            first += g.nx * g.ny;
+        }
+        self.cell_start.resize(first as usize + 1, 0);
+    }
+
+    /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).
+    fn build_counts(&mut self) {
+        self.counts.resize_with(self.levels.len(), Vec::new);
+        for (l, sat) in self.counts.iter_mut().enumerate() {
+            let g = self.levels[l];
+            let (nx, ny) = (g.nx as usize, g.ny as usize);
+            sat.clear();
+            sat.resize((nx + 1) * (ny + 1), 0);
+            for y in 0..ny {
+                let row = g.first as usize + y * nx;
+                let mut run = 0;
+                for x in 0..nx {
+                    run += self.cell_start[row + x + 1] - self.cell_start[row + x];
+                    sat[(y + 1) * (nx + 1) + x + 1] = sat[y * (nx + 1) + x + 1] + run;
+                }
+            }
+        }
+    }
+
+    /// Whether any slot of `level` is binned in the cells within `reach`
+    /// cells of the level's cell that holds `p`: the block that [`CellGrid::nearest_on_level`]
+    /// scans.
+    #[inline]
+    pub fn any_in_block(&self, level: usize, p: DVec2, reach: u32) -> bool {
+        let g = &self.levels[level];
+        // The block around `p`'s own cell, in window coordinates; none of it in the window
+        // (a point far from the level's particles): nothing there.
+        let (cx, cy) = g.lattice_coords(p);
+        let (cx, cy) = (cx as i64 - g.offset.0 as i64, cy as i64 - g.offset.1 as i64);
+        let r = reach as i64;
+        let (x0, x1) = ((cx - r).max(0), (cx + r).min(g.nx as i64 - 1));
+        let (y0, y1) = ((cy - r).max(0), (cy + r).min(g.ny as i64 - 1));
+        if x0 > x1 || y0 > y1 {
+            return false;
+        }
+        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize + 1, y0 as usize, y1 as usize + 1);
+        let w = g.nx as usize + 1;
+        let s = &self.counts[level];
+        s[y1 * w + x1] + s[y0 * w + x0] != s[y0 * w + x1] + s[y1 * w + x0]
     }
 
     /// Total number of cells over all levels.
@@ -263,6 +355,7 @@ impl CellGrid {
 /// grid's cell ranges. `order` is scratch space.
 fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, order: &mut Vec<u32>) {
     let n = table.len();
+    grid.fit(&table.level, &table.pos);
     let cells = grid.cells();
     grid.cell_start.clear();
     grid.cell_start.resize(cells + 1, 0);
@@ -299,6 +392,9 @@ fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, order: &mut Vec<
     }
     table.binned_at.clone_from(&table.pos);
     grid.builds += 1;
+    if grid.levels.len() > 1 {
+        grid.build_counts();
+    }
 }
 
 fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
@@ -343,7 +439,10 @@ pub fn bin_particles(
         s.level.push(l.0);
         s.pos.push(p.0);
         s.vel.push(v.0);
-        s.key.push(grid.index_in(l.0 as usize, p.0));
+    }
+    grid.fit(&s.level, &s.pos);
+    for (l, p) in s.level.iter().zip(&s.pos) {
+        s.key.push(grid.index_in(*l as usize, *p));
     }
     let n = s.pos.len();
     let cells = grid.cells();
@@ -380,6 +479,9 @@ pub fn bin_particles(
         t.slot_of_query[q] = slot as u32;
     }
     t.binned_at.clone_from(&t.pos);
+    if grid.levels.len() > 1 {
+        grid.build_counts();
+    }
     t.n.resize(n, 0.0);
     t.p.resize(n, 0.0);
     t.free_surface.resize(n, false);

@@ -56,6 +56,8 @@ pub struct MpsParams {
     pub coarse_split: CoarseSplit,
     /// Correction of the coarse levels' pressure gradient.
     pub gradient_correction: GradientCorrection,
+    /// How the levels share the time step.
+    pub time_stepping: crate::scene::TimeStepping,
     /// Number of resolution levels (1: single resolution).
     pub levels: usize,
     /// Spacing of each level over `l0` (entries past `levels` unused).
@@ -86,6 +88,7 @@ impl MpsParams {
             interface_forces: n.interface_forces,
             coarse_split: n.coarse_split,
             gradient_correction: n.gradient_correction,
+            time_stepping: n.time_stepping,
             levels: scene.levels.len() + 1,
             spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
         }
@@ -140,6 +143,9 @@ pub struct Domain {
     pub max: DVec2,
     /// The tank's slope, if it has one (for the run-up probe and the wall guard).
     pub slope: Option<crate::scene::Slope>,
+    /// The slope's `(sin, cos)` of its angle, computed once (the wall guard checks every fluid
+    /// particle every step).
+    pub slope_sin_cos: Option<(f64, f64)>,
     /// Inner width of the tank, m (the inner faces are `x = 0`, `x = inner_width`, `y = 0`).
     pub inner_width: f64,
     /// Height of the side walls and the slope, m: above it a particle passes over, not through.
@@ -160,7 +166,7 @@ impl Domain {
             Some("left wall")
         } else if p.x > self.inner_width + tol && below_top {
             Some("right wall")
-        } else if below_top && self.slope.is_some_and(|s| s.depth_below(p.x, p.y) > tol) {
+        } else if below_top && self.slope.zip(self.slope_sin_cos).is_some_and(|(sl, (s, c))| (p.x - sl.toe_x_m) * s - p.y * c > tol) {
             Some("slope")
         } else {
             None

@@ -93,6 +93,26 @@ pub struct Numerics {
     /// `Coarse`).
     #[serde(default)]
     pub gradient_correction: GradientCorrection,
+    /// How the levels of a multi-resolution scene share the time step (default `Global`).
+    #[serde(default)]
+    pub time_stepping: TimeStepping,
+}
+
+/// How the resolution levels advance in time (multi-resolution scenes; docs/method-choices.md,
+/// "Per-level time steps"). Not in the paper, whose step comes from the smallest spacing for
+/// every particle (sec. 3).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum TimeStepping {
+    /// Every particle evaluates its number density and pressure gradient every step (the paper).
+    #[default]
+    Global,
+    /// A particle of a level whose spacing is `r` times the finest evaluates them every `r`-th
+    /// step and holds its pressure gradient in between (gravity and the move still act every
+    /// step), the acoustic and Courant limits scaling with the spacing. A coarse particle that
+    /// is split or blended, or has a neighbour that is, evaluates every step (the limiter), so
+    /// that every pair between levels, and every pair that the balancing of the interface
+    /// forces touches, is evaluated on both sides at the same step.
+    PerLevel,
 }
 
 /// Whether the pressure gradient of coarse particles is corrected for the arrangement of their
@@ -790,6 +810,9 @@ impl Scene {
     /// 15 times that speed) and at most 1e9 steps to `end_time_s`.
     fn validate_time_stepping(&self) -> Result<(), SceneError> {
         let n = &self.numerics;
+        if n.time_stepping == TimeStepping::PerLevel && self.levels.is_empty() {
+            return Err(SceneError::field("numerics.time_stepping", "PerLevel needs several resolution levels (`levels`)"));
+        }
         let g = n.gravity_m_s2.0.hypot(n.gravity_m_s2.1);
         let h = self.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
         let slide = self
@@ -837,13 +860,15 @@ impl Scene {
                     format!("must be a declared coarser level, 1 to {} (got {})", self.levels.len(), w.level),
                 ));
             }
-            if t.slope.is_some() {
-                return Err(SceneError::field(&place, "coarse walls are not implemented for a tank with a slope yet"));
-            }
             let s = l0 * self.spacing_ratio(w.level) as f64;
-            for (name, v) in [("tank.width_m", t.width_m), ("tank.height_m", t.height_m)] {
-                if whole_spacings(v, s).is_none() {
-                    return Err(SceneError::field(&place, format!("{name} = {v} m is not a whole number of the level's spacing {s} m")));
+            // The coarse lattice's right wall and top need the tank to be whole coarse
+            // spacings wide and high; a box that stays inside them does not.
+            for (name, v, edge) in [("tank.width_m", t.width_m, w.max_m.0), ("tank.height_m", t.height_m, w.max_m.1)] {
+                if whole_spacings(v, s).is_none() && edge > v + LATTICE_TOL * l0 {
+                    return Err(SceneError::field(
+                        &place,
+                        format!("reaches past {name} = {v} m, which is not a whole number of the level's spacing {s} m"),
+                    ));
                 }
             }
             for (name, v) in [("min_m.x", w.min_m.0), ("min_m.y", w.min_m.1), ("max_m.x", w.max_m.0), ("max_m.y", w.max_m.1)] {
@@ -862,8 +887,15 @@ impl Scene {
                     return Err(SceneError::field(&place, format!("overlaps tank.coarse_walls[{m}]")));
                 }
             }
-            if !crate::build::tank_points(self, w.level).iter().any(|(c, _)| w.contains(c.x, c.y)) {
+            let coarse = crate::build::tank_points(self, w.level);
+            if !coarse.iter().any(|(c, _)| w.contains(c.x, c.y)) {
                 return Err(SceneError::field(&place, "holds no wall or ghost particle of the tank"));
+            }
+            if let Some(sl) = &t.slope {
+                let fine = crate::build::tank_points(self, 0);
+                if coarse.iter().chain(&fine).any(|(c, _)| w.contains(c.x, c.y) && sl.depth_below(c.x, c.y) > 0.0) {
+                    return Err(SceneError::field(&place, "reaches the slope's layers: coarse walls are not implemented on a slope yet"));
+                }
             }
         }
         Ok(())

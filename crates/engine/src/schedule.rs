@@ -25,7 +25,8 @@ use crate::diagnostics::{advance_clock, check_health};
 use crate::neighbours::{bin_particles, guard_skin};
 use crate::probes::{probes_due, sample_probes, sample_profiles};
 use crate::systems::{
-    collision, correction, equation_of_state, free_surface, gravity, multi_resolution, number_density, pressure_gradient, rigid_motion, viscosity,
+    collision, correction, equation_of_state, free_surface, gravity, multi_resolution, number_density, per_level, pressure_gradient, rigid_motion,
+    viscosity,
 };
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
@@ -109,6 +110,9 @@ pub struct Features {
     pub balanced_interface_forces: bool,
     /// Multi-resolution scene whose coarse levels correct their pressure gradient.
     pub coarse_gradient_correction: bool,
+    /// Multi-resolution scene whose coarse levels evaluate every `r`-th step
+    /// (`TimeStepping::PerLevel`).
+    pub per_level_time_steps: bool,
     /// The scene has a rigid body that moves.
     pub moving_bodies: bool,
     /// The scene has a free-surface profile probe.
@@ -142,6 +146,9 @@ pub fn step_schedule(features: Features) -> Schedule {
     s.add_systems((gravity::predict_with_gravity, guard_skin).chain().in_set(MpsStep::Prediction));
     if features.multi_resolution {
         s.add_systems(multi_resolution::number_density_mr.in_set(MpsStep::NumberDensity));
+        if features.per_level_time_steps {
+            s.add_systems(per_level::restore_held_terms.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
+        }
         if features.balanced_interface_forces {
             s.add_systems(multi_resolution::symmetrize_pair_forces.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
         }
@@ -165,6 +172,9 @@ pub fn step_schedule(features: Features) -> Schedule {
         s.add_systems(collision::collision_model.in_set(MpsStep::Correction).after(correction::pressure_correction).before(correction::write_back));
     }
     s.add_systems(correction::write_back.in_set(MpsStep::Correction).after(correction::pressure_correction));
+    if features.per_level_time_steps {
+        s.add_systems(per_level::store_held_terms.in_set(MpsStep::Correction).after(correction::write_back));
+    }
     if features.moving_bodies {
         s.add_systems(rigid_motion::prescribed_motion.in_set(MpsStep::RigidMotion));
     }

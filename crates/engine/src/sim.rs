@@ -1,11 +1,12 @@
 //! [`Simulation`]: a world of particles, the step schedule and the thread pool that runs it.
 
 use crate::build::{self, RoleCounts};
+use crate::components::HeldTerms;
 use crate::diagnostics::{Blowup, Health, RunExtremes, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
-use crate::scene::{GradientCorrection, InterfaceForces, Probe, Scene};
+use crate::scene::{GradientCorrection, InterfaceForces, Probe, Scene, TimeStepping};
 use crate::schedule::{Features, MpsStep, initial_schedule, step_schedule};
 use crate::systems::collision::CollisionScratch;
 use crate::systems::multi_resolution::SelfTerms;
@@ -55,8 +56,15 @@ impl Simulation {
         let params = MpsParams::from_scene(scene);
         let domain = build::domain(scene);
         let mut world = World::new();
-        world.spawn_batch(particles);
-        world.spawn_batch(bodies);
+        if params.time_stepping == TimeStepping::PerLevel {
+            // Spawned with the held terms, so that every query walks the particles in the same
+            // order as without them.
+            world.spawn_batch(particles.into_iter().map(|p| (p, HeldTerms::default())));
+            world.spawn_batch(bodies.into_iter().map(|(p, b)| (p, b, HeldTerms::default())));
+        } else {
+            world.spawn_batch(particles);
+            world.spawn_batch(bodies);
+        }
         world.insert_resource(RigidBodies::of(scene));
         world.insert_resource(params);
         world.insert_resource(domain);
@@ -79,6 +87,7 @@ impl Simulation {
             multi_resolution: params.levels > 1,
             balanced_interface_forces: params.levels > 1 && params.interface_forces == InterfaceForces::Balanced,
             coarse_gradient_correction: params.levels > 1 && params.gradient_correction == GradientCorrection::Coarse,
+            per_level_time_steps: params.levels > 1 && params.time_stepping == TimeStepping::PerLevel,
             moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
             profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
         };

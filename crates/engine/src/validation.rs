@@ -290,6 +290,19 @@ pub struct StillWater {
     pub final_max_speed: f64,
     /// Total fluid momentum at the end, kg m/s per m of depth (masses `rho0 s^2`).
     pub momentum: DVec2,
+    /// Kinetic energy of the fluid at the end, J per m of depth (water at rest has none: it is
+    /// the energy the scheme put into spurious motion).
+    pub kinetic_energy: f64,
+    /// Largest kinetic energy of the fluid after t = 1 s (sampled every 50 steps), J per m.
+    pub max_kinetic_energy_after_1s: f64,
+    /// Share of the particle-steps in which a particle held its terms instead of evaluating
+    /// them (per-level time steps; 0 otherwise).
+    pub held_share: f64,
+}
+
+/// Kinetic energy of the fluid particles of `t`, J per m of depth (masses `rho0 s^2`).
+pub fn fluid_kinetic_energy(t: &ParticleTable, p: &crate::params::MpsParams) -> f64 {
+    (0..t.len()).filter(|&i| t.role[i] == Role::Fluid).map(|i| 0.5 * p.rho0 * p.spacing(t.level[i]).powi(2) * t.vel[i].length_squared()).sum()
 }
 
 impl StillWater {
@@ -313,6 +326,8 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let mut late = Vec::new();
     let (mut level, mut escape, mut outside, mut speed) = (0.0f64, 0.0f64, 0usize, 0.0f64);
     let mut level_at = 0.0;
+    let mut max_energy = 0.0f64;
+    let (mut held, mut slot_steps) = (0usize, 0usize);
     let is_gauge: Vec<bool> = scene.probes.iter().map(|p| matches!(p, Probe::Gauge { .. })).collect();
     let mut gauge: Option<f64> = None;
     while sim.time() < end - 1e-12 {
@@ -320,6 +335,9 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
         if sim.time() > 1.0 {
             speed = speed.max(sim.stats().max_speed);
         }
+        let active = &sim.world().resource::<ParticleTable>().active;
+        held += active.iter().filter(|a| !**a).count();
+        slot_steps += sim.counts().total();
         for (k, t, p) in sim.drain_probe_samples() {
             if k == 0 && t >= end - 0.5 - 1e-9 {
                 late.push(p);
@@ -348,6 +366,9 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
                 }
             }
             outside = outside.max(out_now);
+            if sim.time() > 1.0 {
+                max_energy = max_energy.max(fluid_kinetic_energy(table, &sim.params()));
+            }
         }
     }
     let p = sim.params();
@@ -365,6 +386,9 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
         max_speed_after_1s: speed,
         final_max_speed: sim.stats().max_speed,
         momentum,
+        kinetic_energy: fluid_kinetic_energy(t, &p),
+        max_kinetic_energy_after_1s: max_energy,
+        held_share: held as f64 / slot_steps.max(1) as f64,
     })
 }
 

@@ -7,6 +7,7 @@ pub mod free_surface;
 pub mod gravity;
 pub mod multi_resolution;
 pub mod number_density;
+pub mod per_level;
 pub mod pressure_gradient;
 pub mod rigid_motion;
 pub mod viscosity;

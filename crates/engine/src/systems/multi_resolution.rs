@@ -39,13 +39,23 @@
 //! level two steps finer through the splitting to the finer one, as two levels do. Wall and
 //! ghost particles are on the finest level unless `tank.coarse_walls` puts them on a coarser
 //! one; they take part in the pair terms as fluid particles of their level do.
+//!
+//! **Evaluation** (issue 13; the sums above, bitwise as they were): the split decisions are
+//! taken in one pass before the pair terms ([`Scan::decide`]); a block of cells with no
+//! particle of a level is skipped after four look-ups in the grid's per-level summed-area
+//! table ([`CellGrid::any_in_block`]), so that a coarse particle far from finer ones does not
+//! scan for them; two unsplit particles of one scale take the standard kernel straight into
+//! the pair arrays; the constants of each route are computed once per step. With per-level
+//! time steps ([`crate::systems::per_level`]) the slots that hold their terms this step are
+//! skipped.
 
 use crate::components::Role;
 use crate::kernel::weight;
 use crate::neighbours::{BLOCK, CellGrid, PairBlock, PairList, ParticleTable, SKIN};
 use crate::operators::{gradient_prefactor, pressure_offset};
 use crate::params::MpsParams;
-use crate::scene::{CoarseSplit, FictitiousPressure, GradientCorrection, PressureGradientForm};
+use crate::params::SimClock;
+use crate::scene::{CoarseSplit, FictitiousPressure, GradientCorrection, MAX_LEVELS, PressureGradientForm, TimeStepping};
 use bevy_ecs::prelude::*;
 use glam::{DMat2, DVec2, DVec3};
 use rayon::prelude::*;
@@ -208,6 +218,43 @@ fn level_ratio(p: &MpsParams, coarse: usize, fine: usize) -> u32 {
     (2 * c + f) / (2 * f)
 }
 
+/// The constants of one route, reference level `li` split to `lf`, neighbours on `lj`.
+#[derive(Clone, Copy, Debug, Default)]
+struct RouteScale {
+    /// Fictitious particles per side of the reference (1: not split).
+    alpha_i: u32,
+    /// Fictitious particles per side of the neighbour.
+    alpha_j: u32,
+    /// Spacing the pair is evaluated at, m.
+    s_f: f64,
+    /// Kernel radius at that spacing, m.
+    re_f: f64,
+    /// Largest host distance at which the pair's (fictitious) particles meet, m.
+    reach_r: f64,
+    /// Cells of level `lj`'s grid to scan on each side.
+    cells: u32,
+}
+
+/// [`RouteScale`] of every `(li, lf, lj)` with `lf <= li` and `lf <= lj`, indexed `[li][lf][lj]`.
+type RouteScales = [[[RouteScale; MAX_LEVELS]; MAX_LEVELS]; MAX_LEVELS];
+
+fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
+    let mut out = RouteScales::default();
+    let ratio = p.re / p.l0;
+    for li in 0..p.levels {
+        for lf in 0..=li {
+            for lj in lf..p.levels {
+                let (si, sj, s_f) = (p.spacing(li as u8), p.spacing(lj as u8), p.spacing(lf as u8));
+                let re_f = ratio * s_f;
+                let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
+                let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
+                out[li][lf][lj] = RouteScale { alpha_i: level_ratio(p, li, lf), alpha_j: level_ratio(p, lj, lf), s_f, re_f, reach_r, cells };
+            }
+        }
+    }
+    out
+}
+
 /// What one reference particle's pair scan needs.
 struct Scan<'a> {
     p: MpsParams,
@@ -220,10 +267,92 @@ struct Scan<'a> {
     pos: &'a [DVec2],
     binned: &'a [DVec2],
     role: &'a [Role],
+    level: &'a [u8],
     selfs: &'a SelfTerms,
+    scales: RouteScales,
 }
 
 impl Scan<'_> {
+    /// How slot `i` (not a ghost) evaluates its pair terms this step: `(s_f level, split
+    /// weight, blend base level)`.
+    ///
+    /// `s_f(i)`: the finest level with a particle within i's own kernel (the paper's "a large
+    /// particle with at least one small neighbour"), or close enough to reach one of i's
+    /// fictitious particles at its own scale. Splitting only on the second criterion leaves a
+    /// coarse particle blind to a wall or to fine fluid inside its kernel: its n drops, and
+    /// jumps back when it comes close enough to be split. `Blended` looks one spacing further
+    /// and blends the two routes over that band (weight 1: split, 0: not split).
+    fn decide(&self, i: usize) -> (u8, f64, u8) {
+        let (p, pos, grid, ratio, margin) = (&self.p, self.pos, self.grid, self.ratio, self.margin);
+        let (li, xi, bi) = (self.level[i] as usize, pos[i], self.binned[i]);
+        let si = p.spacing(li as u8);
+        let blend = if p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
+        let finest_to_search = if p.coarse_split == CoarseSplit::Always { 0 } else { li };
+        // Split radius towards level lj, and the squared distance to its nearest particle
+        // among those within `reach` (exact beyond the split radius; nearer than it, only
+        // known to be nearer: fully split whatever the exact distance).
+        let split_radius = |lj: usize| {
+            let sj = p.spacing(lj as u8);
+            (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2)
+        };
+        let nearest2 = |lj: usize, reach: f64, split_r: f64| {
+            let cells = ((reach + margin) / grid.levels[lj].cell).ceil() as u32;
+            // Most coarse particles have no finer one anywhere near: four look-ups say so.
+            if !grid.any_in_block(lj, bi, cells) {
+                return f64::INFINITY;
+            }
+            grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r)
+        };
+        let mut lf = finest_to_search;
+        let mut lambda = if lf < li { 1.0 } else { 0.0 };
+        for lj in 0..finest_to_search {
+            let split_r = split_radius(lj);
+            let reach_r = split_r + blend;
+            let d2 = nearest2(lj, reach_r, split_r);
+            if d2 < reach_r * reach_r {
+                lf = lj;
+                // Smoothstep from 1 at the split radius to 0 one spacing beyond it.
+                let x = if blend > 0.0 { ((d2.sqrt() - split_r) / blend).clamp(0.0, 1.0) } else { 0.0 };
+                lambda = 1.0 - x * x * (3.0 - 2.0 * x);
+                break;
+            }
+        }
+        // What the rest of a blended particle is evaluated at: its own scale, unless a coarser
+        // level than lf but finer than its own is within its split radius (three or more
+        // levels): then that level's split route, so that those neighbours are never left out
+        // (the unsplit route sees only its own level and coarser ones).
+        let base = if lambda < 1.0 {
+            (lf + 1..li)
+                .find(|&lj| {
+                    let split_r = split_radius(lj);
+                    nearest2(lj, split_r, split_r) < split_r * split_r
+                })
+                .unwrap_or(li)
+        } else {
+            li
+        };
+        (lf as u8, lambda, base as u8)
+    }
+
+    /// Marks as active every non-ghost slot of the levels from 1 to `k`'s own that lies within
+    /// the reach of its own-scale pair terms from slot `k` (`re_j + (s_k - s_j)/sqrt 2`): the
+    /// unsplit particles that have `k`, evaluated at another scale, among their neighbours.
+    fn mark_neighbours(&self, k: usize, active: &mut [bool]) {
+        let (p, pos) = (&self.p, self.pos);
+        let lk = self.level[k] as usize;
+        let sk = p.spacing(lk as u8);
+        for lj in 1..=lk {
+            let sj = p.spacing(lj as u8);
+            let reach_r = self.ratio * sj + (sk - sj) * FRAC_1_SQRT_2;
+            let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
+            self.grid.for_each_on_level_near(lj, self.binned[k], cells, |j| {
+                if !self.role[j].is_ghost() && (pos[j] - pos[k]).length_squared() < reach_r * reach_r {
+                    active[j] = true;
+                }
+            });
+        }
+    }
+
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
     /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
@@ -234,19 +363,17 @@ impl Scan<'_> {
     #[allow(clippy::too_many_arguments)]
     fn route(&self, i: usize, li: usize, lf: usize, scale: f64, merge: bool, out: &mut PairBlock, start: usize, mut gain: Option<&mut DVec3>) -> f64 {
         let (p, pos) = (&self.p, self.pos);
-        let (xi, si) = (pos[i], p.spacing(li as u8));
-        let s_f = p.spacing(lf as u8);
-        let re_f = self.ratio * s_f;
-        let alpha_i = level_ratio(p, li, lf);
+        let xi = pos[i];
         let hydrostatic = self.hydrostatic;
         let mut sum = 0.0;
+        let alpha_i = self.scales[li][lf][lf].alpha_i;
         for lj in lf..p.levels {
-            let sj = p.spacing(lj as u8);
-            let alpha_j = level_ratio(p, lj, lf);
-            // Largest host distance at which the pair's (fictitious) particles meet.
-            let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
-            let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
-            if alpha_i == 1 && alpha_j == 1 && !merge && gain.is_none() {
+            let RouteScale { alpha_j, s_f, re_f, reach_r, cells, .. } = self.scales[li][lf][lj];
+            // No candidate of that level anywhere near (four look-ups).
+            if !self.grid.any_in_block(lj, self.binned[i], cells) {
+                continue;
+            }
+            if alpha_i == 1 && alpha_j == 1 && !merge {
                 // Two unsplit particles of one scale (most pairs): the standard kernel, the
                 // same arithmetic as `pair_term`'s, written straight into the arrays.
                 let re2 = re_f * re_f;
@@ -257,9 +384,15 @@ impl Scan<'_> {
                         let w = weight(r2.sqrt(), re_f);
                         if w > 0.0 {
                             sum += w;
+                            let g = r * (w / r2);
+                            if let Some(b) = gain.as_deref_mut()
+                                && !self.role[j].is_ghost()
+                            {
+                                *b += outer(r, g) * scale;
+                            }
                             out.j.push(j as u32);
                             out.w.push(w * scale);
-                            out.g.push(r * (w / r2) * scale);
+                            out.g.push(g * scale);
                             if hydrostatic {
                                 out.h.push(DVec2::ZERO);
                                 out.hj.push(DVec2::ZERO);
@@ -319,6 +452,7 @@ impl Scan<'_> {
 /// the step's pair list with the gradient factors.
 pub fn number_density_mr(
     params: Res<MpsParams>,
+    clock: Res<SimClock>,
     grid: Res<CellGrid>,
     selfs: Res<SelfTerms>,
     mut pairs: ResMut<PairList>,
@@ -340,14 +474,49 @@ pub fn number_density_mr(
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
-    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, selfs: &selfs };
-    let outputs =
-        t.n.par_chunks_mut(BLOCK)
-            .zip(t.gradient_gain.par_chunks_mut(BLOCK))
-            .zip(t.scale_level.par_chunks_mut(BLOCK))
-            .zip(t.split_weight.par_chunks_mut(BLOCK))
-            .zip(t.blend_base.par_chunks_mut(BLOCK));
-    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((((n_out, gain_out), scale_out), weight_out), base_out)))| {
+    let scales = route_scales(&p, &grid, margin);
+    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, selfs: &selfs, scales };
+    // Who is split, and how: one pass over the slots (it reads positions only).
+    t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK)).enumerate().for_each(
+        |(b, ((scale_out, weight_out), base_out))| {
+            for k in 0..scale_out.len() {
+                let i = b * BLOCK + k;
+                (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() { (level[i], 1.0, level[i]) } else { scan.decide(i) };
+            }
+        },
+    );
+    let (scale_level, split_weight, blend_base) = (&t.scale_level, &t.split_weight, &t.blend_base);
+    // Per-level time steps: which slots evaluate this step (`systems::per_level`).
+    if p.time_stepping == TimeStepping::PerLevel {
+        let step = clock.step;
+        let standard = |i: usize| (split_weight[i], scale_level[i], blend_base[i]) == (0.0, level[i], level[i]);
+        t.active.clear();
+        t.active.resize(t.len(), false);
+        t.active.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            for (k, a) in out.iter_mut().enumerate() {
+                let i = b * BLOCK + k;
+                let li = level[i] as usize;
+                // Walls (and ghosts, which only lend number density) are never held: a wall's
+                // pressure must answer the water coming at it at once.
+                *a = li == 0 || role[i] != Role::Fluid || step.is_multiple_of(p.spacing_ratio[li] as u64) || !standard(i);
+            }
+        });
+        // The limiter: the unsplit neighbours of every coarse particle evaluated at another
+        // scale (split or blended), and of every coarse wall particle, evaluate too, so that
+        // the water next to a wall never holds its terms (nor skips the collision model,
+        // whose reference particles are the evaluating ones). Those are few (along the
+        // interfaces and walls), so this pass is serial.
+        for k in 0..t.len() {
+            if level[k] > 0 && !role[k].is_ghost() && (!standard(k) || role[k] != Role::Fluid) {
+                scan.mark_neighbours(k, &mut t.active);
+            }
+        }
+    } else {
+        t.active.clear();
+    }
+    let active = &t.active;
+    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, (n_out, gain_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.j.clear();
@@ -358,66 +527,18 @@ pub fn number_density_mr(
         blk.offsets.push(0);
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
+            if !active.is_empty() && !active[i] {
+                // Held: keeps the number density restored from its last evaluation.
+                blk.offsets.push(blk.j.len() as u32);
+                continue;
+            }
             *n_i = 0.0;
-            scale_out[k] = level[i];
-            weight_out[k] = 1.0;
-            base_out[k] = level[i];
             if role[i].is_ghost() {
                 blk.offsets.push(blk.j.len() as u32);
                 continue;
             }
-            let (li, xi, bi) = (level[i] as usize, pos[i], binned[i]);
-            let si = p.spacing(li as u8);
-            // s_f(i): the finest level with a particle within i's own kernel (the paper's "a
-            // large particle with at least one small neighbour"), or close enough to reach one
-            // of i's fictitious particles at its own scale. Splitting only on the second
-            // criterion leaves a coarse particle blind to a wall or to fine fluid inside its
-            // kernel: its n drops, and jumps back when it comes close enough to be split.
-            // `Blended` looks one spacing further and blends the two routes over that band.
-            let blend = if p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
-            let finest_to_search = if p.coarse_split == CoarseSplit::Always { 0 } else { li };
-            // Split radius towards level lj, and the squared distance to its nearest particle
-            // among those within `reach` (exact beyond the split radius; nearer than it, only
-            // known to be nearer: fully split whatever the exact distance).
-            let split_radius = |lj: usize| {
-                let sj = p.spacing(lj as u8);
-                (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2)
-            };
-            let nearest2 = |lj: usize, reach: f64, split_r: f64| {
-                let cells = ((reach + margin) / grid.levels[lj].cell).ceil() as u32;
-                grid.nearest_on_level(lj, pos, xi, bi, cells, margin, split_r * split_r)
-            };
-            let mut lf = finest_to_search;
-            let mut lambda = if lf < li { 1.0 } else { 0.0 };
-            for lj in 0..finest_to_search {
-                let split_r = split_radius(lj);
-                let reach_r = split_r + blend;
-                let d2 = nearest2(lj, reach_r, split_r);
-                if d2 < reach_r * reach_r {
-                    lf = lj;
-                    // Smoothstep from 1 at the split radius to 0 one spacing beyond it.
-                    let x = if blend > 0.0 { ((d2.sqrt() - split_r) / blend).clamp(0.0, 1.0) } else { 0.0 };
-                    lambda = 1.0 - x * x * (3.0 - 2.0 * x);
-                    break;
-                }
-            }
-            // What the rest of a blended particle is evaluated at: its own scale, unless a
-            // coarser level than lf but finer than its own is within its split radius (three or
-            // more levels): then that level's split route, so that those neighbours are never
-            // left out (the unsplit route sees only its own level and coarser ones).
-            let base = if lambda < 1.0 {
-                (lf + 1..li)
-                    .find(|&lj| {
-                        let split_r = split_radius(lj);
-                        nearest2(lj, split_r, split_r) < split_r * split_r
-                    })
-                    .unwrap_or(li)
-            } else {
-                li
-            };
-            scale_out[k] = lf as u8;
-            weight_out[k] = lambda;
-            base_out[k] = base as u8;
+            let li = level[i] as usize;
+            let (lf, lambda, base) = (scale_level[i] as usize, split_weight[i], blend_base[i] as usize);
             let start = blk.j.len();
             let mut n = 0.0;
             // The gain is needed only where the correction can apply: coarse fluid.
@@ -513,10 +634,14 @@ pub fn gradient_correction_matrix(params: Res<MpsParams>, mut table: ResMut<Part
     let scale = gradient_prefactor(params.n0);
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
-    let (role, level, surface, gain) = (&t.role, &t.level, &t.free_surface, &t.gradient_gain);
+    let (role, level, surface, gain, active) = (&t.role, &t.level, &t.free_surface, &t.gradient_gain, &t.active);
     t.gradient_correction.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
         for (k, c) in out.iter_mut().enumerate() {
             let i = b * BLOCK + k;
+            if !active.is_empty() && !active[i] {
+                // Held (per-level time steps): the matrix of its last evaluation.
+                continue;
+            }
             *c = DMat2::IDENTITY;
             if role[i] != Role::Fluid || level[i] == 0 || surface[i] {
                 continue;
@@ -541,11 +666,15 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
-    let (p, role, level) = (&t.p, &t.role, &t.level);
+    let (p, role, level, active) = (&t.p, &t.role, &t.level, &t.active);
     let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, grad) in out.iter_mut().enumerate() {
             let i = blk.first + k;
+            if !active.is_empty() && !active[i] {
+                // Held (per-level time steps): the gradient of its last evaluation.
+                continue;
+            }
             *grad = DVec2::ZERO;
             if role[i] != Role::Fluid {
                 continue;

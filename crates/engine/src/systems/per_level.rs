@@ -1,0 +1,52 @@
+//! Per-level time steps (`TimeStepping::PerLevel`, not in the paper; docs/method-choices.md,
+//! "Multi-resolution speed"): a particle of a level whose spacing is `r` times the finest
+//! evaluates its number density, pressure and pressure gradient on every `r`-th step only, and
+//! applies the held gradient on the steps between (gravity and the move act every step). A
+//! coarse particle that is split or blended, or that has a (non-ghost) neighbour evaluated at
+//! another scale, evaluates every step, and so do walls and the water next to a coarse wall:
+//! every pair between levels and every pair the balancing of interface forces touches is then
+//! evaluated on both sides at the same step, and the held particles meet only unsplit
+//! particles of their own scale.
+//!
+//! Which slots evaluate is decided by [`crate::systems::multi_resolution::number_density_mr`]
+//! (`ParticleTable::active`); these two systems carry the held terms between steps in the
+//! particles' [`HeldTerms`] components (the cell-sorted table is rebuilt every step), touching
+//! only the coarse particles (the finest level always evaluates).
+
+use crate::components::{FreeSurface, HeldTerms, NumberDensity, Pressure};
+use crate::neighbours::ParticleTable;
+use bevy_ecs::prelude::*;
+use glam::DMat2;
+
+/// After the number density: gives every slot that holds its terms this step its last
+/// number density, pressure, free-surface flag, pressure gradient and correction matrix.
+pub fn restore_held_terms(particles: Query<(&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
+    let t = &mut *table;
+    t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
+    for s in 0..t.len() {
+        if t.active[s] {
+            continue;
+        }
+        let (n, p, fs, held) = particles.get(t.entity[s]).expect("every slot is a particle");
+        t.n[s] = n.0;
+        t.p[s] = p.0;
+        t.free_surface[s] = fs.0;
+        t.grad_p[s] = held.grad_p;
+        t.gradient_correction[s] = held.correction;
+    }
+}
+
+/// End of stage 7: keeps the pressure gradient and correction matrix of every coarse slot that
+/// evaluated this step, for the steps that hold them (`n`, `P` and the flag go back to their
+/// components with the write-back).
+pub fn store_held_terms(mut particles: Query<&mut HeldTerms>, table: Res<ParticleTable>) {
+    let t = &*table;
+    for s in 0..t.len() {
+        if t.level[s] == 0 || !t.active[s] {
+            continue;
+        }
+        let mut held = particles.get_mut(t.entity[s]).expect("every slot is a particle");
+        held.grad_p = t.grad_p[s];
+        held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
+    }
+}
