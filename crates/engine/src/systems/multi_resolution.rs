@@ -238,6 +238,7 @@ struct RouteScale {
 /// [`RouteScale`] of every `(li, lf, lj)` with `lf <= li` and `lf <= lj`, indexed `[li][lf][lj]`.
 type RouteScales = [[[RouteScale; MAX_LEVELS]; MAX_LEVELS]; MAX_LEVELS];
 
+#[allow(clippy::needless_range_loop, reason = "the three indices are levels, used as values too")]
 fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
     let mut out = RouteScales::default();
     let ratio = p.re / p.l0;
