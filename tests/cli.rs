@@ -114,7 +114,9 @@ fn check_prints_the_multi_resolution_settings() {
     let (out, _) = check_total("scenes/dam_break_mr.ron");
     // The scheme's settings, as the scene file leaves them (the defaults).
     assert!(
-        out.contains("multi-resolution: coarse_split Blended, fictitious_pressure Host, interface_forces Balanced, gradient_correction Coarse"),
+        out.contains(
+            "multi-resolution: coarse_split Blended, fictitious_pressure Host, interface_forces Balanced, gradient_correction Coarse, time_stepping Global"
+        ),
         "{out}"
     );
 }

@@ -42,8 +42,8 @@ pub fn check(path: &Path, memory: &MemoryGuard) -> Result<(), Failure> {
         // The multi-resolution settings, several of which are not the paper's defaults
         // (docs/method-choices.md): said here so that a run's scheme is visible without the file.
         println!(
-            "multi-resolution: coarse_split {:?}, fictitious_pressure {:?}, interface_forces {:?}, gradient_correction {:?}",
-            p.coarse_split, p.fictitious_pressure, p.interface_forces, p.gradient_correction
+            "multi-resolution: coarse_split {:?}, fictitious_pressure {:?}, interface_forces {:?}, gradient_correction {:?}, time_stepping {:?}",
+            p.coarse_split, p.fictitious_pressure, p.interface_forces, p.gradient_correction, p.time_stepping
         );
     }
     println!(

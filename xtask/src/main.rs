@@ -12,8 +12,9 @@
 //! - `landslide`: the submarine landslide, single against multi-resolution, with two
 //!   single-resolution runs as the yardstick of numerical noise; profile differences and event
 //!   times (docs/validation/landslide.md).
-//! - `extended-tank`: the landslide tank lengthened on the left by 2 to 10 times, SR against MR
-//!   wall time for 1 s simulated; CSV and bar chart in docs/validation/.
+//! - `extended-tank [--factors F,F] [--chart-only]`: the landslide tank lengthened on the left
+//!   2 to 10 times, SR against three MR variants (paper layout, coarse walls, and with
+//!   per-level time steps), wall time for 1 s simulated; CSV and bar chart in docs/validation/.
 //! - `rerun-overhead [--until S]`: the paper dam break with and without Rerun logging.
 //! - `report`: speed against error over a sweep of layouts (docs/report/).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
@@ -48,7 +49,7 @@ fn main() -> ExitCode {
         Some("rerun-overhead") => overhead::run(&args[1..]),
         Some("report") => report::run(&args[1..]),
         Some("stress") => stress::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank | rerun-overhead | report | stress>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | stress>"
             .to_string()),
     };
     match result {
