@@ -18,6 +18,8 @@ fn main() {
         sim.counts().total(),
         sim.counts().total() as f64 * steps as f64 / wall
     );
+    // Binnings: one per step, plus one each time the skin guard sorted again.
+    println!("  grid builds {} in {steps} steps", sim.world().resource::<mrmps_engine::neighbours::CellGrid>().builds);
     for (stage, s) in sim.stage_seconds() {
         println!("  {:>18} {s:.3}", stage.name());
     }
