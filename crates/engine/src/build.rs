@@ -176,7 +176,7 @@ pub fn domain(scene: &Scene) -> Domain {
         min: DVec2::new(-thick, -thick),
         max: DVec2::new(t.width_m + thick, t.height_m + headroom),
         slope: t.slope,
-        slope_sin_cos: t.slope.map(|s| s.angle_deg.to_radians().sin_cos()),
+        slope_sin_cos: t.slope.map(|s| s.sin_cos()),
         inner_width: t.width_m,
         wall_height: t.height_m,
         wall_tolerance: l0,
@@ -262,6 +262,14 @@ mod tests {
             ],
         )"#;
 
+    /// Asserts that `base` with `from` replaced by `to` is rejected with an error naming `field`.
+    fn assert_rejected(base: &str, from: &str, to: &str, field: &str) {
+        let text = base.replace(from, to);
+        assert_ne!(text, base, "{from:?} not found");
+        let e = Scene::from_ron(&text).unwrap().validate().unwrap_err().to_string();
+        assert!(e.contains(field), "expected {field:?} in: {e}");
+    }
+
     #[test]
     fn coarse_walls_tile_the_tank_with_the_fine_ones() {
         // The wall and ghost cells of both lattices cover the tank's layers once: every fine
@@ -327,20 +335,14 @@ mod tests {
 
     #[test]
     fn coarse_wall_boxes_are_validated() {
-        let bad = |from: &str, to: &str, field: &str| {
-            let text = COARSE_WALLS.replace(from, to);
-            assert_ne!(text, COARSE_WALLS, "{from:?} not found");
-            let e = Scene::from_ron(&text).unwrap().validate().unwrap_err().to_string();
-            assert!(e.contains(field), "expected {field:?} in: {e}");
-        };
+        let bad = |from: &str, to: &str, field: &str| assert_rejected(COARSE_WALLS, from, to, field);
         bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 0", "tank.coarse_walls[0].level");
         bad("max_m: (0.2, 0.1), level: 1", "max_m: (0.2, 0.1), level: 2", "tank.coarse_walls[0].level");
         bad("max_m: (0.2, 0.1)", "max_m: (0.21, 0.1)", "tank.coarse_walls[0].max_m.x");
         // A tank that is not whole coarse spacings wide: boxes must stay inside it.
         let narrow = COARSE_WALLS.replace("width_m: 0.4,", "width_m: 0.41,");
         Scene::from_ron(&narrow).unwrap().validate().unwrap();
-        let e = Scene::from_ron(&narrow.replace("max_m: (0.2, 0.1)", "max_m: (0.46, 0.1)")).unwrap().validate().unwrap_err().to_string();
-        assert!(e.contains("reaches past tank.width_m"), "{e}");
+        assert_rejected(&narrow, "max_m: (0.2, 0.1)", "max_m: (0.46, 0.1)", "reaches past tank.width_m");
         bad(
             "max_m: (0.2, 0.1), level: 1)]",
             "max_m: (0.2, 0.1), level: 1), (min_m: (0.1, -0.06), max_m: (0.3, 0.0), level: 1)]",
@@ -348,8 +350,7 @@ mod tests {
         );
         bad("(min_m: (-0.06, -0.06), max_m: (0.2, 0.1)", "(min_m: (0.1, 0.1), max_m: (0.2, 0.2)", "holds no wall or ghost particle");
         let sloped = COARSE_WALLS.replace("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.325, angle_deg: 45.0)),");
-        let e = Scene::from_ron(&sloped.replace("max_m: (0.2, 0.1)", "max_m: (0.4, 0.1)")).unwrap().validate().unwrap_err().to_string();
-        assert!(e.contains("reaches the slope's layers"), "{e}");
+        assert_rejected(&sloped, "max_m: (0.2, 0.1)", "max_m: (0.4, 0.1)", "reaches the slope's layers");
         // A box clear of the slope is fine.
         let text = COARSE_WALLS
             .replace("height_m: 0.3,", "height_m: 0.3, slope: Some((toe_x_m: 0.325, angle_deg: 45.0)),")
@@ -410,12 +411,7 @@ mod tests {
 
     #[test]
     fn slope_and_body_geometry_is_validated() {
-        let bad = |from: &str, to: &str, field: &str| {
-            let text = SLOPED.replace(from, to);
-            assert_ne!(text, SLOPED, "{from:?} not found");
-            let e = Scene::from_ron(&text).unwrap().validate().unwrap_err().to_string();
-            assert!(e.contains(field), "expected {field} in: {e}");
-        };
+        let bad = |from: &str, to: &str, field: &str| assert_rejected(SLOPED, from, to, field);
         bad("toe_x_m: 1.025", "toe_x_m: 1.0", "passes through the lattice point");
         bad("angle_deg: 45.0", "angle_deg: 90.0", "tank.slope.angle_deg");
         bad("(1.2, 0.45), (1.475, 0.45), (1.2, 0.175)", "(1.2, 0.45), (1.2, 0.175), (1.475, 0.45), (1.4, 0.4)", "convex");

@@ -166,7 +166,7 @@ impl Domain {
             Some("left wall")
         } else if p.x > self.inner_width + tol && below_top {
             Some("right wall")
-        } else if below_top && self.slope.zip(self.slope_sin_cos).is_some_and(|(sl, (s, c))| (p.x - sl.toe_x_m) * s - p.y * c > tol) {
+        } else if below_top && self.slope.zip(self.slope_sin_cos).is_some_and(|(sl, sc)| sl.depth_below_with(sc, p.x, p.y) > tol) {
             Some("slope")
         } else {
             None

@@ -277,7 +277,17 @@ pub struct Slope {
 impl Slope {
     /// Signed distance of `(x, y)` below the face, m (positive in the solid).
     pub fn depth_below(&self, x: f64, y: f64) -> f64 {
-        let (s, c) = self.angle_deg.to_radians().sin_cos();
+        self.depth_below_with(self.sin_cos(), x, y)
+    }
+
+    /// `(sin, cos)` of the face's angle, for [`Slope::depth_below_with`] in loops.
+    pub fn sin_cos(&self) -> (f64, f64) {
+        self.angle_deg.to_radians().sin_cos()
+    }
+
+    /// [`Slope::depth_below`] with the angle's `(sin, cos)` computed once by the caller.
+    #[inline]
+    pub fn depth_below_with(&self, (s, c): (f64, f64), x: f64, y: f64) -> f64 {
         (x - self.toe_x_m) * s - y * c
     }
 }

@@ -256,6 +256,19 @@ fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
     out
 }
 
+/// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
+/// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
+#[inline]
+fn push_pair(out: &mut PairBlock, j: usize, w: f64, g: DVec2, hydrostatic: Option<(DVec2, DVec2)>) {
+    out.j.push(j as u32);
+    out.w.push(w);
+    out.g.push(g);
+    if let Some((h, hm)) = hydrostatic {
+        out.h.push(h);
+        out.hj.push(hm);
+    }
+}
+
 /// What one reference particle's pair scan needs.
 struct Scan<'a> {
     p: MpsParams,
@@ -339,12 +352,12 @@ impl Scan<'_> {
     /// the reach of its own-scale pair terms from slot `k` (`re_j + (s_k - s_j)/sqrt 2`): the
     /// unsplit particles that have `k`, evaluated at another scale, among their neighbours.
     fn mark_neighbours(&self, k: usize, active: &mut [bool]) {
-        let (p, pos) = (&self.p, self.pos);
+        let pos = self.pos;
         let lk = self.level[k] as usize;
-        let sk = p.spacing(lk as u8);
         for lj in 1..=lk {
-            let sj = p.spacing(lj as u8);
-            let reach_r = self.ratio * sj + (sk - sj) * FRAC_1_SQRT_2;
+            // The reach of an unsplit level-lj particle's pair terms towards level lk, scanned
+            // from k on level lj's grid.
+            let reach_r = self.scales[lj][lj][lk].reach_r;
             let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
             self.grid.for_each_on_level_near(lj, self.binned[k], cells, |j| {
                 if !self.role[j].is_ghost() && (pos[j] - pos[k]).length_squared() < reach_r * reach_r {
@@ -391,13 +404,7 @@ impl Scan<'_> {
                             {
                                 *b += outer(r, g) * scale;
                             }
-                            out.j.push(j as u32);
-                            out.w.push(w * scale);
-                            out.g.push(g * scale);
-                            if hydrostatic {
-                                out.h.push(DVec2::ZERO);
-                                out.hj.push(DVec2::ZERO);
-                            }
+                            push_pair(out, j, w * scale, g * scale, hydrostatic.then_some((DVec2::ZERO, DVec2::ZERO)));
                         }
                     }
                 });
@@ -425,15 +432,7 @@ impl Scan<'_> {
                                 out.hj[e] += t.hm * scale;
                             }
                         }
-                        None => {
-                            out.j.push(j as u32);
-                            out.w.push(t.w * scale);
-                            out.g.push(t.g * scale);
-                            if hydrostatic {
-                                out.h.push(t.h * scale);
-                                out.hj.push(t.hm * scale);
-                            }
-                        }
+                        None => push_pair(out, j, t.w * scale, t.g * scale, hydrostatic.then(|| (t.h * scale, t.hm * scale))),
                     }
                 }
             });
@@ -529,7 +528,7 @@ pub fn number_density_mr(
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             if !active.is_empty() && !active[i] {
-                // Held: keeps the number density restored from its last evaluation.
+                // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
                 blk.offsets.push(blk.j.len() as u32);
                 continue;
             }
