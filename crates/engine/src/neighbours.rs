@@ -67,6 +67,10 @@ pub struct ParticleTable {
     /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).
     /// Empty otherwise.
     pub gradient_correction: Vec<glam::DMat2>,
+    /// Multi-resolution scenes: whether every pair term of the slot this step is between two
+    /// unsplit particles of the finest level (no coarser particle near it), so that the
+    /// balancing of interface forces has nothing to do there. Empty otherwise.
+    pub finest_only: Vec<bool>,
     /// Multi-resolution scenes with per-level time steps: whether the slot evaluates its number
     /// density, pressure and pressure gradient this step (`systems::per_level`). Empty otherwise
     /// (every slot evaluates).

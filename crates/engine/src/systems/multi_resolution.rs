@@ -367,6 +367,48 @@ impl Scan<'_> {
         }
     }
 
+    /// The pair terms of an unsplit reference `i` of level `li` whose neighbourhood holds no
+    /// coarser particle, without hydrostatic terms, with the gain tensor added to `gain` if
+    /// `GAIN`: the standard kernel only, as [`Scan::route`] computes them (bitwise), in a
+    /// loop of its own (most particles take it; the general route costs half as much again). `None` if a coarser
+    /// level has a particle near `i` (then `route` it is).
+    #[inline]
+    fn plain<const GAIN: bool>(&self, i: usize, li: usize, out: &mut PairBlock, gain: &mut DVec3) -> Option<f64> {
+        let (pos, bi) = (self.pos, self.binned[i]);
+        for lj in li + 1..self.p.levels {
+            if self.grid.any_in_block(lj, bi, self.scales[li][li][lj].cells) {
+                return None;
+            }
+        }
+        let RouteScale { re_f, cells, .. } = self.scales[li][li][li];
+        let re2 = re_f * re_f;
+        let xi = pos[i];
+        // Summed in locals (the caller's gain is zero on entry: the same bits).
+        let (mut sum, mut b) = (0.0, DVec3::ZERO);
+        let role = self.role;
+        self.grid.for_each_on_level_near(li, bi, cells, |j| {
+            let r = pos[j] - xi;
+            let r2 = r.length_squared();
+            if r2 < re2 && j != i {
+                let w = weight(r2.sqrt(), re_f);
+                if w > 0.0 {
+                    sum += w;
+                    let g = r * (w / r2);
+                    if GAIN && !role[j].is_ghost() {
+                        b += outer(r, g);
+                    }
+                    out.j.push(j as u32);
+                    out.w.push(w);
+                    out.g.push(g);
+                }
+            }
+        });
+        if GAIN {
+            *gain += b;
+        }
+        Some(sum)
+    }
+
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
     /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
@@ -472,6 +514,7 @@ pub fn number_density_mr(
     t.split_weight.resize(t.len(), 0.0);
     t.blend_base.resize(t.len(), 0);
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
+    t.finest_only.resize(t.len(), false);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
     let scales = route_scales(&p, &grid, margin);
@@ -515,8 +558,8 @@ pub fn number_density_mr(
         t.active.clear();
     }
     let active = &t.active;
-    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK));
-    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, (n_out, gain_out)))| {
+    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK)).zip(t.finest_only.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, gain_out), finest_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.j.clear();
@@ -527,6 +570,7 @@ pub fn number_density_mr(
         blk.offsets.push(0);
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
+            finest_out[k] = false;
             if !active.is_empty() && !active[i] {
                 // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
                 blk.offsets.push(blk.j.len() as u32);
@@ -544,7 +588,15 @@ pub fn number_density_mr(
             // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
             let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
-            if lambda < 1.0 {
+            let plain = match (lambda == 0.0 && !hydrostatic, wants_gain) {
+                (false, _) => None,
+                (true, false) => scan.plain::<false>(i, li, blk, &mut gain),
+                (true, true) => scan.plain::<true>(i, li, blk, &mut gain),
+            };
+            if let Some(sum) = plain {
+                n = sum;
+                finest_out[k] = li == 0;
+            } else if lambda < 1.0 {
                 n += scan.route(i, li, base, 1.0 - lambda, false, blk, start, wants_gain.then_some(&mut gain));
             }
             if lambda > 0.0 {
@@ -581,9 +633,10 @@ pub fn number_density_mr(
 pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList>, table: Res<ParticleTable>) {
     let p = *params;
     let t = &*table;
-    // How each slot evaluated its pair terms, packed so that a pair compares one record.
-    let scale_of: Vec<(f64, u8, u8)> = (0..t.len()).map(|i| (t.split_weight[i], t.scale_level[i], t.blend_base[i])).collect();
+    // How each slot evaluated its pair terms.
+    let scale_of = |i: usize| (t.split_weight[i], t.scale_level[i], t.blend_base[i]);
     let snapshot = &*pairs;
+
     // Only the pairs evaluated differently on the two sides change: collect them, then write.
     let updates: Vec<Vec<(u32, DVec2)>> = snapshot
         .blocks
@@ -592,10 +645,16 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
             let mut changed = Vec::new();
             for k in 0..blk.offsets.len() - 1 {
                 let i = blk.first + k;
-                let own = scale_of[i];
+                // Most slots: fine particles with only fine neighbours, all evaluated alike.
+                if t.finest_only[i] {
+                    continue;
+                }
+                let own = scale_of(i);
                 for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
-                    if scale_of[j] == own {
+                    // Ghost pairs take no part in the gradient (sec. 2.5): their factor is
+                    // never read, so it is left as it is.
+                    if t.role[j].is_ghost() || scale_of(j) == own {
                         continue;
                     }
                     let mass_ratio = (p.spacing(t.level[j]) / p.spacing(t.level[i])).powi(2);
