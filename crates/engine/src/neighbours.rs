@@ -67,10 +67,15 @@ pub struct ParticleTable {
     /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).
     /// Empty otherwise.
     pub gradient_correction: Vec<glam::DMat2>,
-    /// Multi-resolution scenes: whether every pair term of the slot this step is between two
-    /// unsplit particles of the finest level (no coarser particle near it), so that the
+    /// Multi-resolution scenes: whether the slot evaluates its pair terms at its own level's
+    /// scale, unsplit (`split_weight` 0, `scale_level` and `blend_base` its level); true for
+    /// ghosts, which have no pair terms of their own and take no part in the gradient. Empty
+    /// otherwise.
+    pub own_scale: Vec<bool>,
+    /// Multi-resolution scenes: whether every pair of the slot with a non-ghost particle is
+    /// between two slots that evaluate at their own scale, on the slot's level, so that the
     /// balancing of interface forces has nothing to do there. Empty otherwise.
-    pub finest_only: Vec<bool>,
+    pub single_scale: Vec<bool>,
     /// Multi-resolution scenes with per-level time steps: whether the slot evaluates its number
     /// density, pressure and pressure gradient this step (`systems::per_level`). Empty otherwise
     /// (every slot evaluates).

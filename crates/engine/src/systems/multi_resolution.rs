@@ -367,13 +367,15 @@ impl Scan<'_> {
         }
     }
 
-    /// The pair terms of an unsplit reference `i` of level `li` whose neighbourhood holds no
-    /// coarser particle, without hydrostatic terms, with the gain tensor added to `gain` if
-    /// `GAIN`: the standard kernel only, as [`Scan::route`] computes them (bitwise), in a
-    /// loop of its own (most particles take it; the general route costs half as much again). `None` if a coarser
-    /// level has a particle near `i` (then `route` it is).
+    /// The pair terms of a reference `i` of level `li` that evaluates at its own scale
+    /// (`own_scale`) and has no coarser particle near it, without hydrostatic terms, with the
+    /// gain tensor added to `gain` if `GAIN`: the standard kernel only, as [`Scan::route`]
+    /// computes them (bitwise), in a loop of its own (most particles take it; through `route`
+    /// they cost about half as much again). Returns the number density and whether every
+    /// neighbour evaluates at its own scale too; `None` if a coarser level has a particle near
+    /// `i` (then `route` it is).
     #[inline]
-    fn plain<const GAIN: bool>(&self, i: usize, li: usize, out: &mut PairBlock, gain: &mut DVec3) -> Option<f64> {
+    fn plain<const GAIN: bool>(&self, i: usize, li: usize, out: &mut PairBlock, gain: &mut DVec3, own_scale: &[bool]) -> Option<(f64, bool)> {
         let (pos, bi) = (self.pos, self.binned[i]);
         for lj in li + 1..self.p.levels {
             if self.grid.any_in_block(lj, bi, self.scales[li][li][lj].cells) {
@@ -384,7 +386,7 @@ impl Scan<'_> {
         let re2 = re_f * re_f;
         let xi = pos[i];
         // Summed in locals (the caller's gain is zero on entry: the same bits).
-        let (mut sum, mut b) = (0.0, DVec3::ZERO);
+        let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
         let role = self.role;
         self.grid.for_each_on_level_near(li, bi, cells, |j| {
             let r = pos[j] - xi;
@@ -397,6 +399,7 @@ impl Scan<'_> {
                     if GAIN && !role[j].is_ghost() {
                         b += outer(r, g);
                     }
+                    single &= own_scale[j];
                     out.j.push(j as u32);
                     out.w.push(w);
                     out.g.push(g);
@@ -406,7 +409,7 @@ impl Scan<'_> {
         if GAIN {
             *gain += b;
         }
-        Some(sum)
+        Some((sum, single))
     }
 
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
@@ -514,21 +517,23 @@ pub fn number_density_mr(
     t.split_weight.resize(t.len(), 0.0);
     t.blend_base.resize(t.len(), 0);
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
-    t.finest_only.resize(t.len(), false);
+    t.own_scale.resize(t.len(), true);
+    t.single_scale.resize(t.len(), false);
     let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
     let scales = route_scales(&p, &grid, margin);
     let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, selfs: &selfs, scales };
     // Who is split, and how: one pass over the slots (it reads positions only).
-    t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK)).enumerate().for_each(
-        |(b, ((scale_out, weight_out), base_out))| {
-            for k in 0..scale_out.len() {
-                let i = b * BLOCK + k;
-                (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() { (level[i], 1.0, level[i]) } else { scan.decide(i) };
-            }
-        },
-    );
-    let (scale_level, split_weight, blend_base) = (&t.scale_level, &t.split_weight, &t.blend_base);
+    let decisions = t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK));
+    decisions.zip(t.own_scale.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (((scale_out, weight_out), base_out), own_out))| {
+        for k in 0..scale_out.len() {
+            let i = b * BLOCK + k;
+            let l = level[i];
+            (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() { (l, 1.0, l) } else { scan.decide(i) };
+            own_out[k] = role[i].is_ghost() || (weight_out[k], scale_out[k], base_out[k]) == (0.0, l, l);
+        }
+    });
+    let (scale_level, split_weight, blend_base, own_scale) = (&t.scale_level, &t.split_weight, &t.blend_base, &t.own_scale);
     // Per-level time steps: which slots evaluate this step (`systems::per_level`).
     if p.time_stepping == TimeStepping::PerLevel {
         let step = clock.step;
@@ -558,8 +563,8 @@ pub fn number_density_mr(
         t.active.clear();
     }
     let active = &t.active;
-    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK)).zip(t.finest_only.par_chunks_mut(BLOCK));
-    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, gain_out), finest_out)))| {
+    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK)).zip(t.single_scale.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, gain_out), single_out)))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.j.clear();
@@ -570,7 +575,7 @@ pub fn number_density_mr(
         blk.offsets.push(0);
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
-            finest_out[k] = false;
+            single_out[k] = false;
             if !active.is_empty() && !active[i] {
                 // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
                 blk.offsets.push(blk.j.len() as u32);
@@ -588,14 +593,14 @@ pub fn number_density_mr(
             // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
             let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
-            let plain = match (lambda == 0.0 && !hydrostatic, wants_gain) {
+            let plain = match (own_scale[i] && !hydrostatic, wants_gain) {
                 (false, _) => None,
-                (true, false) => scan.plain::<false>(i, li, blk, &mut gain),
-                (true, true) => scan.plain::<true>(i, li, blk, &mut gain),
+                (true, false) => scan.plain::<false>(i, li, blk, &mut gain, own_scale),
+                (true, true) => scan.plain::<true>(i, li, blk, &mut gain, own_scale),
             };
-            if let Some(sum) = plain {
+            if let Some((sum, single)) = plain {
                 n = sum;
-                finest_out[k] = li == 0;
+                single_out[k] = single;
             } else if lambda < 1.0 {
                 n += scan.route(i, li, base, 1.0 - lambda, false, blk, start, wants_gain.then_some(&mut gain));
             }
@@ -645,8 +650,8 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
             let mut changed = Vec::new();
             for k in 0..blk.offsets.len() - 1 {
                 let i = blk.first + k;
-                // Most slots: fine particles with only fine neighbours, all evaluated alike.
-                if t.finest_only[i] {
+                // Most slots: every neighbour evaluated alike, at the slot's own scale.
+                if t.single_scale[i] {
                     continue;
                 }
                 let own = scale_of(i);
