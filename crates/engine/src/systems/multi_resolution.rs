@@ -256,6 +256,14 @@ fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
     out
 }
 
+/// The gradient factor of two unsplit particles of one scale, `r w / r^2` (`r = r_j - r_i`):
+/// the same arithmetic wherever it is evaluated, so that a factor computed again equals the
+/// one the pair loop would have stored, bit for bit.
+#[inline]
+fn standard_factor(r: DVec2, w: f64) -> DVec2 {
+    r * (w / r.length_squared())
+}
+
 /// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
 /// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
 #[inline]
@@ -378,8 +386,15 @@ impl Scan<'_> {
     fn plain<const GAIN: bool>(&self, i: usize, li: usize, out: &mut PairBlock, gain: &mut DVec3, own_scale: &[bool]) -> Option<(f64, bool)> {
         let (pos, bi) = (self.pos, self.binned[i]);
         for lj in li + 1..self.p.levels {
-            if self.grid.any_in_block(lj, bi, self.scales[li][li][lj].cells) {
-                return None;
+            // A coarser particle within the reach of a pair term: the general route. (Its
+            // block is larger than the reach: most of those near an interface have none.)
+            let RouteScale { reach_r, cells, .. } = self.scales[li][li][lj];
+            if self.grid.any_in_block(lj, bi, cells) {
+                let mut near = false;
+                self.grid.for_each_on_level_near(lj, bi, cells, |j| near |= (pos[j] - pos[i]).length_squared() < reach_r * reach_r);
+                if near {
+                    return None;
+                }
             }
         }
         let RouteScale { re_f, cells, .. } = self.scales[li][li][li];
@@ -387,7 +402,7 @@ impl Scan<'_> {
         let xi = pos[i];
         // Summed in locals (the caller's gain is zero on entry: the same bits).
         let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
-        let role = self.role;
+        let (role, first) = (self.role, out.j.len());
         self.grid.for_each_on_level_near(li, bi, cells, |j| {
             let r = pos[j] - xi;
             let r2 = r.length_squared();
@@ -395,19 +410,23 @@ impl Scan<'_> {
                 let w = weight(r2.sqrt(), re_f);
                 if w > 0.0 {
                     sum += w;
-                    let g = r * (w / r2);
                     if GAIN && !role[j].is_ghost() {
-                        b += outer(r, g);
+                        b += outer(r, r * (w / r2));
                     }
                     single &= own_scale[j];
                     out.j.push(j as u32);
                     out.w.push(w);
-                    out.g.push(g);
                 }
             }
         });
         if GAIN {
             *gain += b;
+        }
+        // The factors are kept only where the balancing of interface forces may change them.
+        if !single {
+            for e in first..out.j.len() {
+                out.g.push(standard_factor(pos[out.j[e] as usize] - xi, out.w[e]));
+            }
         }
         Some((sum, single))
     }
@@ -471,7 +490,9 @@ impl Scan<'_> {
                     match existing {
                         Some(e) => {
                             out.w[e] += t.w * scale;
-                            out.g[e] += t.g * scale;
+                            // `g` skips the pairs of earlier slots that do not keep theirs.
+                            let shift = out.j.len() - out.g.len();
+                            out.g[e - shift] += t.g * scale;
                             if hydrostatic {
                                 out.h[e] += t.h * scale;
                                 out.hj[e] += t.hm * scale;
@@ -570,20 +591,24 @@ pub fn number_density_mr(
         blk.j.clear();
         blk.w.clear();
         blk.g.clear();
+        blk.g_at.clear();
         blk.h.clear();
         blk.hj.clear();
         blk.offsets.push(0);
+        blk.g_at.push(0);
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             single_out[k] = false;
             if !active.is_empty() && !active[i] {
                 // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
                 blk.offsets.push(blk.j.len() as u32);
+                blk.g_at.push(blk.g.len() as u32);
                 continue;
             }
             *n_i = 0.0;
             if role[i].is_ghost() {
                 blk.offsets.push(blk.j.len() as u32);
+                blk.g_at.push(blk.g.len() as u32);
                 continue;
             }
             let li = level[i] as usize;
@@ -622,6 +647,7 @@ pub fn number_density_mr(
                 blk.hj.truncate(start);
             }
             blk.offsets.push(blk.j.len() as u32);
+            blk.g_at.push(blk.g.len() as u32);
         }
     });
 }
@@ -655,7 +681,10 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                     continue;
                 }
                 let own = scale_of(i);
-                for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
+                let first = blk.offsets[k] as usize;
+                // A slot that is not single-scale keeps its factors.
+                let g_first = blk.g_at[k] as usize;
+                for e in first..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
                     // Ghost pairs take no part in the gradient (sec. 2.5): their factor is
                     // never read, so it is left as it is.
@@ -666,8 +695,12 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                     let jb = &snapshot.blocks[j / BLOCK];
                     let jk = j % BLOCK;
                     let (a, b) = (jb.offsets[jk] as usize, jb.offsets[jk + 1] as usize);
-                    let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| jb.g[a + q]);
-                    changed.push((e as u32, 0.5 * (blk.g[e] - g_ji * mass_ratio)));
+                    let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| match jb.stored_g(jk) {
+                        Some(g) => jb.g[g.start + q],
+                        None => standard_factor(t.pos[i] - t.pos[j], jb.w[a + q]),
+                    });
+                    let eg = g_first + (e - first);
+                    changed.push((eg as u32, 0.5 * (blk.g[eg] - g_ji * mass_ratio)));
                 }
             }
             changed
@@ -730,9 +763,10 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
-    let (p, role, level, active) = (&t.p, &t.role, &t.level, &t.active);
+    let (p, role, level, active, pos) = (&t.p, &t.role, &t.level, &t.active, &t.pos);
     let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
+        let mut scratch = Vec::new();
         for (k, grad) in out.iter_mut().enumerate() {
             let i = blk.first + k;
             if !active.is_empty() && !active[i] {
@@ -744,7 +778,16 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                 continue;
             }
             let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
-            let (js, gs) = (&blk.j[a..b], &blk.g[a..b]);
+            let js = &blk.j[a..b];
+            // The factors: stored, or the standard kernel's computed here (single-scale slots).
+            let gs = match blk.stored_g(k) {
+                Some(g) => &blk.g[g],
+                None => {
+                    scratch.clear();
+                    scratch.extend(js.iter().zip(&blk.w[a..b]).map(|(j, w)| standard_factor(pos[*j as usize] - pos[i], *w)));
+                    &scratch[..]
+                }
+            };
             let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
             let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
             // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
@@ -776,7 +819,7 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                         if role[j].is_ghost() {
                             continue;
                         }
-                        let g = blk.g[e];
+                        let g = gs[e - a];
                         let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
                         own += g * p[i] + hi;
                         let theirs = g * p[j] + hj;
