@@ -356,10 +356,10 @@ impl Scan<'_> {
         (lf as u8, lambda, base as u8)
     }
 
-    /// Marks as active every non-ghost slot of the levels from 1 to `k`'s own that lies within
-    /// the reach of its own-scale pair terms from slot `k` (`re_j + (s_k - s_j)/sqrt 2`): the
+    /// Collects in `active` every non-ghost slot of the levels from 1 to `k`'s own that lies
+    /// within the reach of its own-scale pair terms from slot `k` (`re_j + (s_k - s_j)/sqrt 2`): the
     /// unsplit particles that have `k`, evaluated at another scale, among their neighbours.
-    fn mark_neighbours(&self, k: usize, active: &mut [bool]) {
+    fn mark_neighbours(&self, k: usize, active: &mut Vec<u32>) {
         let pos = self.pos;
         let lk = self.level[k] as usize;
         for lj in 1..=lk {
@@ -369,7 +369,7 @@ impl Scan<'_> {
             let cells = ((reach_r + self.margin) / self.grid.levels[lj].cell).ceil() as u32;
             self.grid.for_each_on_level_near(lj, self.binned[k], cells, |j| {
                 if !self.role[j].is_ghost() && (pos[j] - pos[k]).length_squared() < reach_r * reach_r {
-                    active[j] = true;
+                    active.push(j as u32);
                 }
             });
         }
@@ -573,11 +573,25 @@ pub fn number_density_mr(
         // The limiter: the unsplit neighbours of every coarse particle evaluated at another
         // scale (split or blended), and of every coarse wall particle, evaluate too, so that
         // the water next to a wall never holds its terms (nor skips the collision model,
-        // whose reference particles are the evaluating ones). Those are few (along the
-        // interfaces and walls), so this pass is serial.
-        for k in 0..t.len() {
-            if level[k] > 0 && !role[k].is_ghost() && (!standard(k) || role[k] != Role::Fluid) {
-                scan.mark_neighbours(k, &mut t.active);
+        // whose reference particles are the evaluating ones). Nothing to do on the steps
+        // where every level evaluates. The marks are collected in parallel and set after
+        // (setting a flag twice is setting it once: the same result in any order).
+        let all_evaluate = (1..p.levels).all(|l| step.is_multiple_of(p.spacing_ratio[l] as u64));
+        if !all_evaluate {
+            let marks: Vec<Vec<u32>> = (0..t.len().div_ceil(BLOCK))
+                .into_par_iter()
+                .map(|b| {
+                    let mut out = Vec::new();
+                    for k in b * BLOCK..((b + 1) * BLOCK).min(level.len()) {
+                        if level[k] > 0 && !role[k].is_ghost() && (!standard(k) || role[k] != Role::Fluid) {
+                            scan.mark_neighbours(k, &mut out);
+                        }
+                    }
+                    out
+                })
+                .collect();
+            for j in marks.into_iter().flatten() {
+                t.active[j as usize] = true;
             }
         }
     } else {

@@ -20,33 +20,71 @@ use glam::DMat2;
 
 /// After the number density: gives every slot that holds its terms this step its last
 /// number density, pressure, free-surface flag, pressure gradient and correction matrix.
-pub fn restore_held_terms(particles: Query<(&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
+/// Walks the query in the order [`crate::neighbours::bin_particles`] read it (as
+/// [`crate::systems::correction::write_back`] does), so that no particle is looked up.
+pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
-    for s in 0..t.len() {
-        if t.active[s] {
-            continue;
-        }
-        let (n, p, fs, held) = particles.get(t.entity[s]).expect("every slot is a particle");
+    let restore = |t: &mut ParticleTable, s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
         t.n[s] = n.0;
         t.p[s] = p.0;
         t.free_surface[s] = fs.0;
         t.grad_p[s] = held.grad_p;
         t.gradient_correction[s] = held.correction;
+    };
+    let mut in_order = true;
+    for (q, (e, n, p, fs, held)) in particles.iter().enumerate() {
+        match t.slot_of_query.get(q) {
+            Some(&slot) if t.entity[slot as usize] == e => {
+                if !t.active[slot as usize] {
+                    restore(t, slot as usize, (n, p, fs, held));
+                }
+            }
+            _ => {
+                in_order = false;
+                break;
+            }
+        }
+    }
+    if !in_order {
+        // Only if something changed the particle set within the step: slower but correct.
+        for s in 0..t.len() {
+            if !t.active[s] {
+                let (_, n, p, fs, held) = particles.get(t.entity[s]).expect("every slot is a particle");
+                restore(t, s, (n, p, fs, held));
+            }
+        }
     }
 }
 
 /// End of stage 7: keeps the pressure gradient and correction matrix of every coarse slot that
 /// evaluated this step, for the steps that hold them (`n`, `P` and the flag go back to their
-/// components with the write-back).
-pub fn store_held_terms(mut particles: Query<&mut HeldTerms>, table: Res<ParticleTable>) {
+/// components with the write-back). Walks the query in binning order, as the restore does.
+pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: Res<ParticleTable>) {
     let t = &*table;
-    for s in 0..t.len() {
-        if t.level[s] == 0 || !t.active[s] {
-            continue;
-        }
-        let mut held = particles.get_mut(t.entity[s]).expect("every slot is a particle");
+    let keeps = |s: usize| t.level[s] > 0 && t.active[s];
+    let store = |s: usize, held: &mut HeldTerms| {
         held.grad_p = t.grad_p[s];
         held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
+    };
+    let mut in_order = true;
+    for (q, (e, mut held)) in particles.iter_mut().enumerate() {
+        match t.slot_of_query.get(q) {
+            Some(&slot) if t.entity[slot as usize] == e => {
+                if keeps(slot as usize) {
+                    store(slot as usize, &mut held);
+                }
+            }
+            _ => {
+                in_order = false;
+                break;
+            }
+        }
+    }
+    if !in_order {
+        for s in (0..t.len()).filter(|&s| keeps(s)) {
+            let (_, mut held) = particles.get_mut(t.entity[s]).expect("every slot is a particle");
+            store(s, &mut held);
+        }
     }
 }
