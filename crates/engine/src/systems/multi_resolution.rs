@@ -780,7 +780,6 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let (p, role, level, active, pos) = (&t.p, &t.role, &t.level, &t.active, &t.pos);
     let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
-        let mut scratch = Vec::new();
         for (k, grad) in out.iter_mut().enumerate() {
             let i = blk.first + k;
             if !active.is_empty() && !active[i] {
@@ -792,59 +791,67 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                 continue;
             }
             let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
-            let js = &blk.j[a..b];
             // The factors: stored, or the standard kernel's computed here (single-scale slots).
-            let gs = match blk.stored_g(k) {
-                Some(g) => &blk.g[g],
-                None => {
-                    scratch.clear();
-                    scratch.extend(js.iter().zip(&blk.w[a..b]).map(|(j, w)| standard_factor(pos[*j as usize] - pos[i], *w)));
-                    &scratch[..]
-                }
-            };
-            let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
-            let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
-            // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
-            let uncorrected = || {
-                let mut sum = DVec2::ZERO;
-                for (j, g) in pressured() {
-                    sum += *g * (p[*j as usize] - offset);
-                }
-                if !blk.h.is_empty() {
-                    for (j, h) in js.iter().zip(&blk.h[a..b]) {
-                        if !role[*j as usize].is_ghost() {
-                            sum += *h;
-                        }
-                    }
-                }
-                sum
-            };
-            let sum = match (corr, form) {
-                (None, _) => uncorrected(),
-                // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
-                (Some(c), PressureGradientForm::MinimumPressure) => c[i] * uncorrected(),
-                (Some(c), PressureGradientForm::Symmetric) => {
-                    // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two
-                    // sides, each with its particle's correction (the identity on the finest
-                    // level, so not multiplied there).
-                    let (mut own, mut sum, hydrostatic) = (DVec2::ZERO, DVec2::ZERO, !blk.h.is_empty());
-                    for e in a..b {
-                        let j = blk.j[e] as usize;
-                        if role[j].is_ghost() {
-                            continue;
-                        }
-                        let g = gs[e - a];
-                        let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
-                        own += g * p[i] + hi;
-                        let theirs = g * p[j] + hj;
-                        sum += if level[j] == 0 { theirs } else { c[j] * theirs };
-                    }
-                    sum + if level[i] == 0 { own } else { c[i] * own }
-                }
+            let sum = match blk.stored_g(k) {
+                Some(g) => slot_gradient_sum(i, blk, a..b, |e| blk.g[g.start + e - a], p, role, level, corr, form),
+                None => slot_gradient_sum(i, blk, a..b, |e| standard_factor(pos[blk.j[e] as usize] - pos[i], blk.w[e]), p, role, level, corr, form),
             };
             *grad = sum * scale;
         }
     });
+}
+
+/// The pair sum of slot `i`'s pressure gradient over its pairs `pairs` of `blk`, without the
+/// prefactor; `g_of(e)` is pair `e`'s gradient factor (asked for non-ghost neighbours only).
+#[allow(clippy::too_many_arguments, reason = "the slot's pairs and the fields the sum reads")]
+#[inline]
+fn slot_gradient_sum(
+    i: usize,
+    blk: &PairBlock,
+    pairs: std::ops::Range<usize>,
+    g_of: impl Fn(usize) -> DVec2,
+    p: &[f64],
+    role: &[Role],
+    level: &[u8],
+    corr: Option<&Vec<DMat2>>,
+    form: PressureGradientForm,
+) -> DVec2 {
+    let (a, b) = (pairs.start, pairs.end);
+    let pressured = || (a..b).filter(|&e| !role[blk.j[e] as usize].is_ghost());
+    let offset = pressure_offset(form, p[i], pressured().map(|e| p[blk.j[e] as usize]));
+    // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
+    let uncorrected = || {
+        let mut sum = DVec2::ZERO;
+        for e in pressured() {
+            sum += g_of(e) * (p[blk.j[e] as usize] - offset);
+        }
+        if !blk.h.is_empty() {
+            for e in pressured() {
+                sum += blk.h[e];
+            }
+        }
+        sum
+    };
+    match (corr, form) {
+        (None, _) => uncorrected(),
+        // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
+        (Some(c), PressureGradientForm::MinimumPressure) => c[i] * uncorrected(),
+        (Some(c), PressureGradientForm::Symmetric) => {
+            // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two sides, each
+            // with its particle's correction (the identity on the finest level, so not
+            // multiplied there).
+            let (mut own, mut sum, hydrostatic) = (DVec2::ZERO, DVec2::ZERO, !blk.h.is_empty());
+            for e in pressured() {
+                let j = blk.j[e] as usize;
+                let g = g_of(e);
+                let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
+                own += g * p[i] + hi;
+                let theirs = g * p[j] + hj;
+                sum += if level[j] == 0 { theirs } else { c[j] * theirs };
+            }
+            sum + if level[i] == 0 { own } else { c[i] * own }
+        }
+    }
 }
 
 #[cfg(test)]
