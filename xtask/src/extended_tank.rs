@@ -2,12 +2,17 @@
 //! Fig. 14). For each factor `f` in 2, 4, 6, 8, 10 the flat bottom (2.9625 m to the toe) becomes
 //! `f` times as long, the extension added on the left, filled with water to the same depth; it
 //! is fine in the single-resolution run and coarse (the level of `landslide_mr`'s coarse
-//! region) in the multi-resolution one. Each pair runs 1 s of simulated time side by side in
-//! this process on 2 threads. Writes `docs/validation/extended_tank.csv` and
+//! region) in the multi-resolution one ([`VARIANTS`]). Each configuration runs 1 s of
+//! simulated time, side by side in this process on 2 threads; besides the wall time it prints
+//! how far each multi-resolution run's free surface at 1 s lies from the single-resolution
+//! one's (mean over 0.1 m bins of the highest particle's top), in the original tank (where the
+//! slide's wave is) and over the extension. Writes `docs/validation/extended_tank.csv` and
 //! `docs/validation/extended_tank.png`.
 
 use mrmps_engine::Simulation;
-use mrmps_engine::scene::{FluidBlock, Probe, Scene, TimeStepping, WallRegion};
+use mrmps_engine::components::Role;
+use mrmps_engine::neighbours::ParticleTable;
+use mrmps_engine::scene::{FluidBlock, LevelSpec, Probe, Scene, TimeStepping, WallRegion};
 use std::fmt::Write as _;
 
 /// Simulated time of each run, s (the paper's).
@@ -40,30 +45,58 @@ pub fn extended_left(scene: &Scene, dx: f64, level: u8) -> Scene {
     s
 }
 
-/// Particles and wall time of `SIM_TIME_S` of `scene`: the shorter of `REPEATS` runs (the
-/// machine is shared; the minimum is the least disturbed).
-fn timed(scene: &Scene) -> Result<(usize, f64), String> {
+/// Width of the bins of the free-surface profile compared between runs, m.
+const SURFACE_BIN_M: f64 = 0.1;
+
+/// What one configuration gives: particles, wall time (the shorter of `REPEATS` runs: the
+/// machine is shared; the minimum is the least disturbed), and the free surface at the end,
+/// the highest fluid particle's top (`y + s/2`, `s` its level's spacing, so that levels
+/// compare) in each bin of [`SURFACE_BIN_M`] from x = 0.
+struct Timed {
+    particles: usize,
+    wall_s: f64,
+    surface_m: Vec<f64>,
+}
+
+fn timed(scene: &Scene) -> Result<Timed, String> {
     scene.validate().map_err(|e| format!("{}: {e}", scene.name))?;
-    let mut best = (0, f64::INFINITY);
+    let mut best = Timed { particles: 0, wall_s: f64::INFINITY, surface_m: Vec::new() };
     for _ in 0..REPEATS {
         let mut sim = Simulation::new(scene, 2)?;
         let start = std::time::Instant::now();
         while sim.time() < SIM_TIME_S - 1e-12 {
             sim.step().map_err(|b| format!("{}: {b}", scene.name))?;
         }
-        best = (sim.counts().total(), best.1.min(start.elapsed().as_secs_f64()));
+        best.wall_s = best.wall_s.min(start.elapsed().as_secs_f64());
+        best.particles = sim.counts().total();
+        let t = sim.world().resource::<ParticleTable>();
+        let bins = (scene.tank.width_m / SURFACE_BIN_M).ceil() as usize;
+        best.surface_m = vec![f64::NAN; bins];
+        for i in (0..t.len()).filter(|&i| t.role[i] == Role::Fluid) {
+            let (x, top) = (t.pos[i].x, t.pos[i].y + 0.5 * scene.numerics.spacing_m * scene.spacing_ratio(t.level[i]) as f64);
+            let b = ((x / SURFACE_BIN_M).floor().max(0.0) as usize).min(bins - 1);
+            best.surface_m[b] = if best.surface_m[b].is_nan() { top } else { best.surface_m[b].max(top) };
+        }
     }
     Ok(best)
 }
 
+/// Mean `|z_MR - z_SR|` of two surfaces over the bins `range` where both have water, m.
+fn surface_gap(a: &[f64], b: &[f64], range: std::ops::Range<usize>) -> f64 {
+    let gaps: Vec<f64> = range.filter_map(|k| Some((a.get(k)? - b.get(k)?).abs())).filter(|d| d.is_finite()).collect();
+    gaps.iter().sum::<f64>() / gaps.len().max(1) as f64
+}
+
 /// Runs of each configuration; the shortest counts.
-pub const REPEATS: usize = 2;
+pub const REPEATS: usize = 3;
 
 /// The multi-resolution variants of the study: the paper's layout (walls fine), the walls
 /// beside the coarse water at its level (`tank.coarse_walls`: the floor up to 0.1 m short of
-/// where the coarse region ends before the toe, and the left wall to the top), and that with
-/// per-level time steps.
-pub const VARIANTS: [&str; 3] = ["MR", "MR, coarse walls", "MR, coarse walls, per-level dt"];
+/// where the coarse region ends before the toe, and the left wall to the top), that with
+/// per-level time steps, and (not in the paper) three levels: the extension at a third level
+/// twice as coarse again (the part of it that is whole spacings of that level; the rest at
+/// the coarse level), with its walls at that level and the coarse walls after it.
+pub const VARIANTS: [&str; 4] = ["MR", "MR, coarse walls", "MR, coarse walls, per-level dt", "MR, 3 levels, coarse walls"];
 
 /// The multi-resolution scene of variant `k` for an extension of `dx` m at `level`.
 fn variant(mr: &Scene, dx: f64, level: u8, k: usize) -> Scene {
@@ -76,8 +109,27 @@ fn variant(mr: &Scene, dx: f64, level: u8, k: usize) -> Scene {
         let coarse_end = s.fluid.iter().filter(|b| b.level == level).map(|b| b.max_m.0).fold(0.0, f64::max);
         let end = ((coarse_end - 0.1) / spacing).round() * spacing;
         s.tank.coarse_walls = vec![WallRegion { min_m: (-layers, -layers), max_m: (end, s.tank.height_m), level }];
+        if k == 3 {
+            // The extension (block 0, from `extended_left`) up to its last whole far spacing
+            // goes to the far level; its walls and ghosts there too, three far layers thick.
+            let far = level + 1;
+            s.levels.push(LevelSpec { spacing_ratio: 2 * s.spacing_ratio(level) });
+            let far_spacing = 2.0 * spacing;
+            let x_far = (s.fluid[0].max_m.0 / far_spacing + 1e-9).floor() * far_spacing;
+            let rest = FluidBlock { min_m: (x_far, 0.0), ..s.fluid[0].clone() };
+            s.fluid[0].max_m.0 = x_far;
+            s.fluid[0].level = far;
+            if rest.max_m.0 - rest.min_m.0 > 1e-9 {
+                s.fluid.insert(1, rest);
+            }
+            let far_layers = 2.0 * layers;
+            s.tank.coarse_walls = vec![
+                WallRegion { min_m: (-far_layers, -far_layers), max_m: (x_far, s.tank.height_m), level: far },
+                WallRegion { min_m: (x_far, -layers), max_m: (end, s.tank.height_m), level },
+            ];
+        }
     }
-    if k >= 2 {
+    if k == 2 {
         s.numerics.time_stepping = TimeStepping::PerLevel;
     }
     s
@@ -96,7 +148,7 @@ fn chart(rows: &[Row]) -> Result<(), String> {
     }
     crate::chart::grouped_bars(
         &crate::root().join("docs/validation/extended_tank.png"),
-        &format!("Extended landslide tank, {SIM_TIME_S} s simulated, 2 threads (particles SR / MR / MR walls)"),
+        &format!("Extended landslide tank, {SIM_TIME_S} s simulated, 2 threads (particles SR / MR / MR 3 levels)"),
         "wall time [s]",
         &labels,
         &series,
@@ -112,7 +164,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         for line in text.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
             let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok()).ok_or(format!("bad row {line:?}"));
-            let variants = (0..VARIANTS.len()).map(|k| Ok((num(4 + 3 * k)? as usize, num(5 + 3 * k)?))).collect::<Result<Vec<_>, String>>()?;
+            let variants = (0..VARIANTS.len()).map(|k| Ok((num(4 + 5 * k)? as usize, num(5 + 5 * k)?))).collect::<Result<Vec<_>, String>>()?;
             rows.push((num(0)? as u32, num(2)? as usize, num(3)?, variants));
         }
         return chart(&rows);
@@ -137,24 +189,35 @@ pub fn run(args: &[String]) -> Result<(), String> {
         print!(" | {v:>30}");
     }
     println!();
+    print!("{:>37}", "");
+    for _ in VARIANTS {
+        print!(" | {:>30}", "parts   wall  saving dz cm");
+    }
+    println!();
     let mut csv = String::from("factor,added_m,particles_sr,wall_sr_s");
     for k in 0..VARIANTS.len() {
-        let _ = write!(csv, ",particles_mr{k},wall_mr{k}_s,saving{k}");
+        let _ = write!(csv, ",particles_mr{k},wall_mr{k}_s,saving{k},surface_gap_near{k}_m,surface_gap_far{k}_m");
     }
     csv.push('\n');
     let mut rows = Vec::new();
     for f in factors {
         // A whole number of coarse spacings, so that the coarse lattice stays aligned.
         let dx = ((f - 1) as f64 * flat / coarse_spacing).round() * coarse_spacing;
-        let (n_sr, w_sr) = timed(&extended_left(&sr, dx, 0))?;
+        let single = timed(&extended_left(&sr, dx, 0))?;
+        let (n_sr, w_sr) = (single.particles, single.wall_s);
         print!("{f:>6} {dx:>9.2} {n_sr:>9} {w_sr:>9.1}");
         let _ = write!(csv, "{f},{dx:.3},{n_sr},{w_sr:.3}");
+        // The original tank (where the slide's wave is after 1 s) and the extension.
+        let first_near = (dx / SURFACE_BIN_M).round() as usize;
         let mut variants = Vec::new();
         for k in 0..VARIANTS.len() {
-            let (n_mr, w_mr) = timed(&variant(&mr, dx, coarse, k))?;
+            let multi = timed(&variant(&mr, dx, coarse, k))?;
+            let (n_mr, w_mr) = (multi.particles, multi.wall_s);
             let saving = 1.0 - w_mr / w_sr;
-            print!(" | {n_mr:>7} {w_mr:>9.1} s {:>8.1} %", 100.0 * saving);
-            let _ = write!(csv, ",{n_mr},{w_mr:.3},{saving:.4}");
+            let near = surface_gap(&multi.surface_m, &single.surface_m, first_near..single.surface_m.len());
+            let far = surface_gap(&multi.surface_m, &single.surface_m, 0..first_near);
+            print!(" | {n_mr:>7} {w_mr:>5.1} s {:>5.1} % {:>4.1}/{:>4.1}", 100.0 * saving, 100.0 * near, 100.0 * far);
+            let _ = write!(csv, ",{n_mr},{w_mr:.3},{saving:.4},{near:.4},{far:.4}");
             variants.push((n_mr, w_mr));
         }
         println!();

@@ -1,12 +1,18 @@
 //! Runs a scene for a number of steps and prints the per-stage seconds (a profiling aid):
-//! `run_for SCENE STEPS [THREADS]`.
+//! `run_for SCENE STEPS [THREADS] [FROM_S]`, timing the steps after the first FROM_S seconds
+//! of simulated time (default 0: from the start).
 use mrmps_engine::{Simulation, scene::Scene};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let steps: u64 = args[2].parse().unwrap();
     let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());
+    let from_s: f64 = args.get(4).map_or(0.0, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, threads).unwrap();
+    while sim.time() < from_s - 1e-12 {
+        sim.step().unwrap_or_else(|b| panic!("{b}"));
+    }
+    let (builds_before, stages_before) = (sim.world().resource::<mrmps_engine::neighbours::CellGrid>().builds, sim.stage_seconds());
     let start = std::time::Instant::now();
     for _ in 0..steps {
         sim.step().unwrap_or_else(|b| panic!("{b}"));
@@ -19,8 +25,8 @@ fn main() {
         sim.counts().total() as f64 * steps as f64 / wall
     );
     // Binnings: one per step, plus one each time the skin guard sorted again.
-    println!("  grid builds {} in {steps} steps", sim.world().resource::<mrmps_engine::neighbours::CellGrid>().builds);
-    for (stage, s) in sim.stage_seconds() {
-        println!("  {:>18} {s:.3}", stage.name());
+    println!("  grid builds {} in {steps} steps", sim.world().resource::<mrmps_engine::neighbours::CellGrid>().builds - builds_before);
+    for ((stage, s), (_, before)) in sim.stage_seconds().into_iter().zip(stages_before) {
+        println!("  {:>18} {:.3}", stage.name(), s - before);
     }
 }

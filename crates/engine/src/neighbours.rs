@@ -529,14 +529,8 @@ pub struct PairBlock {
     pub w: Vec<f64>,
     /// Multi-resolution scenes only: the geometric factor of the pressure gradient,
     /// `sum r_mk w(r_mk) / r_mk^2` over the pair's (fictitious) particles, so that the
-    /// gradient's pair term is `(P_j - Phat_i) g` or `(P_i + P_j) g`, for the slots that store
-    /// it (`g_at`). Empty otherwise.
+    /// gradient's pair term is `(P_j - Phat_i) g` or `(P_i + P_j) g`. Empty otherwise.
     pub g: Vec<DVec2>,
-    /// Multi-resolution scenes only: `g_at[k]..g_at[k + 1]` index `g` for slot `first + k`,
-    /// one entry per pair; an empty range for a slot with pairs means that its factors are
-    /// the standard kernel's, `r_ij w_ij / r_ij^2`, not stored (writing them cost more than
-    /// computing them again where they are used). Empty otherwise.
-    pub g_at: Vec<u32>,
     /// Multi-resolution scenes with hydrostatic fictitious pressures only: the pair's
     /// hydrostatic term of the gradient, Pa/m (`multi_resolution::PairTerm`); with the
     /// symmetric form and the coarse gradient correction, only the part from the reference's
@@ -554,14 +548,6 @@ impl PairBlock {
     pub fn of(&self, k: usize) -> (&[u32], &[f64]) {
         let (a, b) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
         (&self.j[a..b], &self.w[a..b])
-    }
-
-    /// Multi-resolution scenes: where the block's `k`-th slot keeps its gradient factors in
-    /// `g`, if it keeps them (see [`PairBlock::g_at`]).
-    #[inline]
-    pub fn stored_g(&self, k: usize) -> Option<std::ops::Range<usize>> {
-        let (a, b) = (self.g_at[k] as usize, self.g_at[k + 1] as usize);
-        (b - a == (self.offsets[k + 1] - self.offsets[k]) as usize).then_some(a..b)
     }
 }
 

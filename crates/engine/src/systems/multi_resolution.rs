@@ -256,14 +256,6 @@ fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
     out
 }
 
-/// The gradient factor of two unsplit particles of one scale, `r w / r^2` (`r = r_j - r_i`):
-/// the same arithmetic wherever it is evaluated, so that a factor computed again equals the
-/// one the pair loop would have stored, bit for bit.
-#[inline]
-fn standard_factor(r: DVec2, w: f64) -> DVec2 {
-    r * (w / r.length_squared())
-}
-
 /// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
 /// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
 #[inline]
@@ -402,7 +394,7 @@ impl Scan<'_> {
         let xi = pos[i];
         // Summed in locals (the caller's gain is zero on entry: the same bits).
         let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
-        let (role, first) = (self.role, out.j.len());
+        let role = self.role;
         self.grid.for_each_on_level_near(li, bi, cells, |j| {
             let r = pos[j] - xi;
             let r2 = r.length_squared();
@@ -410,23 +402,19 @@ impl Scan<'_> {
                 let w = weight(r2.sqrt(), re_f);
                 if w > 0.0 {
                     sum += w;
+                    let g = r * (w / r2);
                     if GAIN && !role[j].is_ghost() {
-                        b += outer(r, r * (w / r2));
+                        b += outer(r, g);
                     }
                     single &= own_scale[j];
                     out.j.push(j as u32);
                     out.w.push(w);
+                    out.g.push(g);
                 }
             }
         });
         if GAIN {
             *gain += b;
-        }
-        // The factors are kept only where the balancing of interface forces may change them.
-        if !single {
-            for e in first..out.j.len() {
-                out.g.push(standard_factor(pos[out.j[e] as usize] - xi, out.w[e]));
-            }
         }
         Some((sum, single))
     }
@@ -490,9 +478,7 @@ impl Scan<'_> {
                     match existing {
                         Some(e) => {
                             out.w[e] += t.w * scale;
-                            // `g` skips the pairs of earlier slots that do not keep theirs.
-                            let shift = out.j.len() - out.g.len();
-                            out.g[e - shift] += t.g * scale;
+                            out.g[e] += t.g * scale;
                             if hydrostatic {
                                 out.h[e] += t.h * scale;
                                 out.hj[e] += t.hm * scale;
@@ -605,24 +591,20 @@ pub fn number_density_mr(
         blk.j.clear();
         blk.w.clear();
         blk.g.clear();
-        blk.g_at.clear();
         blk.h.clear();
         blk.hj.clear();
         blk.offsets.push(0);
-        blk.g_at.push(0);
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             single_out[k] = false;
             if !active.is_empty() && !active[i] {
                 // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
                 blk.offsets.push(blk.j.len() as u32);
-                blk.g_at.push(blk.g.len() as u32);
                 continue;
             }
             *n_i = 0.0;
             if role[i].is_ghost() {
                 blk.offsets.push(blk.j.len() as u32);
-                blk.g_at.push(blk.g.len() as u32);
                 continue;
             }
             let li = level[i] as usize;
@@ -661,7 +643,6 @@ pub fn number_density_mr(
                 blk.hj.truncate(start);
             }
             blk.offsets.push(blk.j.len() as u32);
-            blk.g_at.push(blk.g.len() as u32);
         }
     });
 }
@@ -695,10 +676,7 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                     continue;
                 }
                 let own = scale_of(i);
-                let first = blk.offsets[k] as usize;
-                // A slot that is not single-scale keeps its factors.
-                let g_first = blk.g_at[k] as usize;
-                for e in first..blk.offsets[k + 1] as usize {
+                for e in blk.offsets[k] as usize..blk.offsets[k + 1] as usize {
                     let j = blk.j[e] as usize;
                     // Ghost pairs take no part in the gradient (sec. 2.5): their factor is
                     // never read, so it is left as it is.
@@ -709,12 +687,8 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
                     let jb = &snapshot.blocks[j / BLOCK];
                     let jk = j % BLOCK;
                     let (a, b) = (jb.offsets[jk] as usize, jb.offsets[jk + 1] as usize);
-                    let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| match jb.stored_g(jk) {
-                        Some(g) => jb.g[g.start + q],
-                        None => standard_factor(t.pos[i] - t.pos[j], jb.w[a + q]),
-                    });
-                    let eg = g_first + (e - first);
-                    changed.push((eg as u32, 0.5 * (blk.g[eg] - g_ji * mass_ratio)));
+                    let g_ji = jb.j[a..b].iter().position(|&x| x as usize == i).map_or(DVec2::ZERO, |q| jb.g[a + q]);
+                    changed.push((e as u32, 0.5 * (blk.g[e] - g_ji * mass_ratio)));
                 }
             }
             changed
@@ -777,7 +751,7 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let scale = gradient_prefactor(params.n0);
     let form = params.pressure_gradient;
     let t = &mut *table;
-    let (p, role, level, active, pos) = (&t.p, &t.role, &t.level, &t.active, &t.pos);
+    let (p, role, level, active) = (&t.p, &t.role, &t.level, &t.active);
     let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, grad) in out.iter_mut().enumerate() {
@@ -791,67 +765,50 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                 continue;
             }
             let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
-            // The factors: stored, or the standard kernel's computed here (single-scale slots).
-            let sum = match blk.stored_g(k) {
-                Some(g) => slot_gradient_sum(i, blk, a..b, |e| blk.g[g.start + e - a], p, role, level, corr, form),
-                None => slot_gradient_sum(i, blk, a..b, |e| standard_factor(pos[blk.j[e] as usize] - pos[i], blk.w[e]), p, role, level, corr, form),
+            let (js, gs) = (&blk.j[a..b], &blk.g[a..b]);
+            let pressured = || js.iter().zip(gs).filter(|(j, _)| !role[**j as usize].is_ghost());
+            let offset = pressure_offset(form, p[i], pressured().map(|(j, _)| p[*j as usize]));
+            // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
+            let uncorrected = || {
+                let mut sum = DVec2::ZERO;
+                for (j, g) in pressured() {
+                    sum += *g * (p[*j as usize] - offset);
+                }
+                if !blk.h.is_empty() {
+                    for (j, h) in js.iter().zip(&blk.h[a..b]) {
+                        if !role[*j as usize].is_ghost() {
+                            sum += *h;
+                        }
+                    }
+                }
+                sum
+            };
+            let sum = match (corr, form) {
+                (None, _) => uncorrected(),
+                // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
+                (Some(c), PressureGradientForm::MinimumPressure) => c[i] * uncorrected(),
+                (Some(c), PressureGradientForm::Symmetric) => {
+                    // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two
+                    // sides, each with its particle's correction (the identity on the finest
+                    // level, so not multiplied there).
+                    let (mut own, mut sum, hydrostatic) = (DVec2::ZERO, DVec2::ZERO, !blk.h.is_empty());
+                    for e in a..b {
+                        let j = blk.j[e] as usize;
+                        if role[j].is_ghost() {
+                            continue;
+                        }
+                        let g = blk.g[e];
+                        let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
+                        own += g * p[i] + hi;
+                        let theirs = g * p[j] + hj;
+                        sum += if level[j] == 0 { theirs } else { c[j] * theirs };
+                    }
+                    sum + if level[i] == 0 { own } else { c[i] * own }
+                }
             };
             *grad = sum * scale;
         }
     });
-}
-
-/// The pair sum of slot `i`'s pressure gradient over its pairs `pairs` of `blk`, without the
-/// prefactor; `g_of(e)` is pair `e`'s gradient factor (asked for non-ghost neighbours only).
-#[allow(clippy::too_many_arguments, reason = "the slot's pairs and the fields the sum reads")]
-#[inline]
-fn slot_gradient_sum(
-    i: usize,
-    blk: &PairBlock,
-    pairs: std::ops::Range<usize>,
-    g_of: impl Fn(usize) -> DVec2,
-    p: &[f64],
-    role: &[Role],
-    level: &[u8],
-    corr: Option<&Vec<DMat2>>,
-    form: PressureGradientForm,
-) -> DVec2 {
-    let (a, b) = (pairs.start, pairs.end);
-    let pressured = || (a..b).filter(|&e| !role[blk.j[e] as usize].is_ghost());
-    let offset = pressure_offset(form, p[i], pressured().map(|e| p[blk.j[e] as usize]));
-    // The paper's pair terms: sum_j (P_j - offset) g_ij + h_ij.
-    let uncorrected = || {
-        let mut sum = DVec2::ZERO;
-        for e in pressured() {
-            sum += g_of(e) * (p[blk.j[e] as usize] - offset);
-        }
-        if !blk.h.is_empty() {
-            for e in pressured() {
-                sum += blk.h[e];
-            }
-        }
-        sum
-    };
-    match (corr, form) {
-        (None, _) => uncorrected(),
-        // Eq. 4 corrected: C_i sum_j ((P_j - Phat_i) g_ij + h_ij).
-        (Some(c), PressureGradientForm::MinimumPressure) => c[i] * uncorrected(),
-        (Some(c), PressureGradientForm::Symmetric) => {
-            // sum_j C_i (P_i g_ij + h_ij) + C_j (P_j g_ij + hj_ij): the pair's two sides, each
-            // with its particle's correction (the identity on the finest level, so not
-            // multiplied there).
-            let (mut own, mut sum, hydrostatic) = (DVec2::ZERO, DVec2::ZERO, !blk.h.is_empty());
-            for e in pressured() {
-                let j = blk.j[e] as usize;
-                let g = g_of(e);
-                let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
-                own += g * p[i] + hi;
-                let theirs = g * p[j] + hj;
-                sum += if level[j] == 0 { theirs } else { c[j] * theirs };
-            }
-            sum + if level[i] == 0 { own } else { c[i] * own }
-        }
-    }
 }
 
 #[cfg(test)]
