@@ -189,7 +189,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         print!(" | {v:>30}");
     }
     println!();
-    print!("{:>37}", "");
+    print!("{:>36}", "");
     for _ in VARIANTS {
         print!(" | {:>30}", "parts   wall  saving dz cm");
     }

@@ -13,8 +13,9 @@
 //!   single-resolution runs as the yardstick of numerical noise; profile differences and event
 //!   times (docs/validation/landslide.md).
 //! - `extended-tank [--factors F,F] [--chart-only]`: the landslide tank lengthened on the left
-//!   2 to 10 times, SR against three MR variants (paper layout, coarse walls, and with
-//!   per-level time steps), wall time for 1 s simulated; CSV and bar chart in docs/validation/.
+//!   2 to 10 times, SR against four MR variants (paper layout, coarse walls, with per-level
+//!   time steps, three levels), wall time for 1 s simulated and the free surface's distance
+//!   from SR's; CSV and bar chart in docs/validation/.
 //! - `rerun-overhead [--until S]`: the paper dam break with and without Rerun logging.
 //! - `report`: speed against error over a sweep of layouts (docs/report/).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
