@@ -45,9 +45,11 @@
 //! particle of a level is skipped after four look-ups in the grid's per-level summed-area
 //! table ([`CellGrid::any_in_block`]), so that a coarse particle far from finer ones does not
 //! scan for them; two unsplit particles of one scale take the standard kernel straight into
-//! the pair arrays; the constants of each route are computed once per step. With per-level
-//! time steps ([`crate::systems::per_level`]) the slots that hold their terms this step are
-//! skipped.
+//! the pair arrays, and a slot whose neighbourhood holds nothing else takes it in a loop of its
+//! own ([`Scan::plain`]), which also says whether the balancing of interface forces can skip
+//! it (`ParticleTable::single_scale`); the constants of each route are computed once per
+//! step. With per-level time steps ([`crate::systems::per_level`]) the slots that hold their
+//! terms this step are skipped.
 
 use crate::components::Role;
 use crate::kernel::weight;
@@ -662,7 +664,6 @@ pub fn symmetrize_pair_forces(params: Res<MpsParams>, mut pairs: ResMut<PairList
     // How each slot evaluated its pair terms.
     let scale_of = |i: usize| (t.split_weight[i], t.scale_level[i], t.blend_base[i]);
     let snapshot = &*pairs;
-
     // Only the pairs evaluated differently on the two sides change: collect them, then write.
     let updates: Vec<Vec<(u32, DVec2)>> = snapshot
         .blocks
