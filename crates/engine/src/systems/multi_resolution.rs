@@ -975,6 +975,83 @@ mod tests {
     }
 
     #[test]
+    fn plain_loop_gives_the_general_route_bit_for_bit() {
+        // Every slot that evaluates at its own scale (most of them take `Scan::plain`) has the
+        // number density, pair list, gradient factors and gain tensor that the general route
+        // computes for it, bit for bit, on a jittered interface (alpha = 2 and 3: particles
+        // off the lattice, split, blended and unsplit coarse ones, fine ones near and far from
+        // the interface). And a single-scale slot's non-ghost neighbours all evaluate as it
+        // does, which is what lets the balancing of interface forces skip it.
+        for alpha in [2u32, 3] {
+            let mut sim = Simulation::new(&interface_scene(alpha), 1).unwrap();
+            let world = sim.world_mut();
+            let mut seed = 0x2545_F491_4F6C_DD1Du64;
+            for (mut x, role) in world.query::<(&mut crate::components::Position, &Role)>().iter_mut(world) {
+                if *role == Role::Fluid {
+                    let mut jitter = || {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 7;
+                        seed ^= seed << 17;
+                        0.002 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+                    };
+                    x.0 += DVec2::new(jitter(), jitter());
+                }
+            }
+            world.run_system_once(crate::neighbours::bin_particles).unwrap();
+            world.run_system_once(number_density_mr).unwrap();
+            let p = *world.resource::<MpsParams>();
+            let (grid, selfs, t, pairs) =
+                (world.resource::<CellGrid>(), world.resource::<SelfTerms>(), world.resource::<ParticleTable>(), world.resource::<PairList>());
+            let margin = SKIN * p.re;
+            let scan = Scan {
+                p,
+                ratio: p.re / p.l0,
+                margin,
+                ghat: DVec2::ZERO,
+                hydrostatic: false,
+                grid,
+                pos: &t.pos,
+                binned: &t.binned_at,
+                role: &t.role,
+                level: &t.level,
+                selfs,
+                scales: route_scales(&p, grid, margin),
+            };
+            let corrected = p.gradient_correction == GradientCorrection::Coarse;
+            let (mut checked, mut single) = (0, 0);
+            for i in (0..t.len()).filter(|&i| !t.role[i].is_ghost() && t.own_scale[i]) {
+                let li = t.level[i] as usize;
+                let (mut blk, mut gain) = (PairBlock::default(), DVec3::ZERO);
+                let wants_gain = corrected && li > 0 && t.role[i] == Role::Fluid;
+                let n = 0.0 + scan.route(i, li, li, 1.0, false, &mut blk, 0, wants_gain.then_some(&mut gain));
+                let (kb, k) = (&pairs.blocks[i / BLOCK], i % BLOCK);
+                let (a, b) = (kb.offsets[k] as usize, kb.offsets[k + 1] as usize);
+                assert_eq!(n.to_bits(), t.n[i].to_bits(), "alpha {alpha}, slot {i}: n");
+                assert_eq!(blk.j, kb.j[a..b], "alpha {alpha}, slot {i}: neighbours");
+                assert!(blk.w.iter().zip(&kb.w[a..b]).all(|(x, y)| x.to_bits() == y.to_bits()), "alpha {alpha}, slot {i}: weights");
+                assert!(blk.g.iter().zip(&kb.g[a..b]).all(|(x, y)| x == y), "alpha {alpha}, slot {i}: factors");
+                assert_eq!(gain, t.gradient_gain[i], "alpha {alpha}, slot {i}: gain");
+                if t.single_scale[i] {
+                    single += 1;
+                    let own = (t.split_weight[i], t.scale_level[i], t.blend_base[i]);
+                    for &j in &kb.j[a..b] {
+                        let j = j as usize;
+                        assert!(
+                            t.role[j].is_ghost() || (t.split_weight[j], t.scale_level[j], t.blend_base[j]) == own,
+                            "alpha {alpha}, slot {i}: neighbour {j}"
+                        );
+                    }
+                }
+                checked += 1;
+            }
+            // The scene has both kinds, and most slots are single-scale.
+            let others = (0..t.len()).filter(|&i| !t.role[i].is_ghost() && !t.own_scale[i]).count();
+            println!("alpha {alpha}: {checked} own-scale slots checked ({single} single-scale), {others} split or blended");
+            assert!(others > 50 && single > checked / 2, "alpha {alpha}: {checked} checked, {single} single, {others} others");
+        }
+    }
+
+    #[test]
     fn corrected_gradient_is_exact_on_a_sheared_coarse_lattice() {
         // Coarse water (alpha = 2, fine walls) whose rows are sheared: x += 0.3 (y - 0.3 m), a
         // lattice of parallelograms, on which sum g_ij = 0 but the gain is not the identity.
