@@ -258,6 +258,20 @@ fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
     out
 }
 
+/// The standard kernel's terms of two unsplit particles of one scale, `r = r_j - r_i`:
+/// `(w, r w / r^2)` where `w > 0` within `re_f` (`re2 = re_f^2`), `None` beyond. The one
+/// arithmetic of [`Scan::plain`] and of the same-scale pairs of [`Scan::route`], so that the
+/// two give the same bits.
+#[inline]
+fn standard_term(r: DVec2, re_f: f64, re2: f64) -> Option<(f64, DVec2)> {
+    let r2 = r.length_squared();
+    if r2 >= re2 {
+        return None;
+    }
+    let w = weight(r2.sqrt(), re_f);
+    (w > 0.0).then(|| (w, r * (w / r2)))
+}
+
 /// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
 /// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
 #[inline]
@@ -399,20 +413,17 @@ impl Scan<'_> {
         let role = self.role;
         self.grid.for_each_on_level_near(li, bi, cells, |j| {
             let r = pos[j] - xi;
-            let r2 = r.length_squared();
-            if r2 < re2 && j != i {
-                let w = weight(r2.sqrt(), re_f);
-                if w > 0.0 {
-                    sum += w;
-                    let g = r * (w / r2);
-                    if GAIN && !role[j].is_ghost() {
-                        b += outer(r, g);
-                    }
-                    single &= own_scale[j];
-                    out.j.push(j as u32);
-                    out.w.push(w);
-                    out.g.push(g);
+            if j != i
+                && let Some((w, g)) = standard_term(r, re_f, re2)
+            {
+                sum += w;
+                if GAIN && !role[j].is_ghost() {
+                    b += outer(r, g);
                 }
+                single &= own_scale[j];
+                out.j.push(j as u32);
+                out.w.push(w);
+                out.g.push(g);
             }
         });
         if GAIN {
@@ -447,19 +458,16 @@ impl Scan<'_> {
                 let re2 = re_f * re_f;
                 self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
                     let r = pos[j] - xi;
-                    let r2 = r.length_squared();
-                    if r2 < re2 && j != i {
-                        let w = weight(r2.sqrt(), re_f);
-                        if w > 0.0 {
-                            sum += w;
-                            let g = r * (w / r2);
-                            if let Some(b) = gain.as_deref_mut()
-                                && !self.role[j].is_ghost()
-                            {
-                                *b += outer(r, g) * scale;
-                            }
-                            push_pair(out, j, w * scale, g * scale, hydrostatic.then_some((DVec2::ZERO, DVec2::ZERO)));
+                    if j != i
+                        && let Some((w, g)) = standard_term(r, re_f, re2)
+                    {
+                        sum += w;
+                        if let Some(b) = gain.as_deref_mut()
+                            && !self.role[j].is_ghost()
+                        {
+                            *b += outer(r, g) * scale;
                         }
+                        push_pair(out, j, w * scale, g * scale, hydrostatic.then_some((DVec2::ZERO, DVec2::ZERO)));
                     }
                 });
                 continue;
@@ -546,7 +554,6 @@ pub fn number_density_mr(
     // Per-level time steps: which slots evaluate this step (`systems::per_level`).
     if p.time_stepping == TimeStepping::PerLevel {
         let step = clock.step;
-        let standard = |i: usize| (split_weight[i], scale_level[i], blend_base[i]) == (0.0, level[i], level[i]);
         t.active.clear();
         t.active.resize(t.len(), false);
         t.active.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
@@ -555,7 +562,7 @@ pub fn number_density_mr(
                 let li = level[i] as usize;
                 // Walls (and ghosts, which only lend number density) are never held: a wall's
                 // pressure must answer the water coming at it at once.
-                *a = li == 0 || role[i] != Role::Fluid || step.is_multiple_of(p.spacing_ratio[li] as u64) || !standard(i);
+                *a = li == 0 || role[i] != Role::Fluid || step.is_multiple_of(p.spacing_ratio[li] as u64) || !own_scale[i];
             }
         });
         // The limiter: the unsplit neighbours of every coarse particle evaluated at another
@@ -571,7 +578,7 @@ pub fn number_density_mr(
                 .map(|b| {
                     let mut out = Vec::new();
                     for k in b * BLOCK..((b + 1) * BLOCK).min(level.len()) {
-                        if level[k] > 0 && !role[k].is_ghost() && (!standard(k) || role[k] != Role::Fluid) {
+                        if level[k] > 0 && !role[k].is_ghost() && (!own_scale[k] || role[k] != Role::Fluid) {
                             scan.mark_neighbours(k, &mut out);
                         }
                     }
