@@ -100,6 +100,26 @@ impl ParticleTable {
     }
 }
 
+/// Walks the items of a particle query in the order [`bin_particles`] read it, calling
+/// `f(slot, item)` for each, without looking any particle up: the `k`-th item is the particle
+/// binned into slot `slot_of_query[k]`. Stops and returns false at the first item whose
+/// entity is not the one binned there (the particle set changed within the step); the caller
+/// then looks its particles up.
+pub fn walk_in_binning_order<T>(
+    slot_of_query: &[u32],
+    entity: &[Entity],
+    items: impl Iterator<Item = (Entity, T)>,
+    mut f: impl FnMut(usize, T),
+) -> bool {
+    for (q, (e, item)) in items.enumerate() {
+        match slot_of_query.get(q) {
+            Some(&slot) if entity[slot as usize] == e => f(slot as usize, item),
+            _ => return false,
+        }
+    }
+    true
+}
+
 /// Cells scanned on each side of a particle's own cell, for pairs of its own level.
 pub const REACH: u32 = 2;
 

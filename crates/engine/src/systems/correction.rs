@@ -3,7 +3,7 @@
 //! particles' components.
 
 use crate::components::{FreeSurface, NumberDensity, Position, Pressure, Role, Velocity};
-use crate::neighbours::ParticleTable;
+use crate::neighbours::{ParticleTable, walk_in_binning_order};
 use crate::params::{MpsParams, SimClock};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
@@ -36,17 +36,8 @@ pub fn write_back(
         n.0 = table.n[s];
         fs.0 = table.free_surface[s];
     };
-    let mut in_order = true;
-    for (q, (e, x, u, p, n, fs)) in particles.iter_mut().enumerate() {
-        match table.slot_of_query.get(q) {
-            Some(&slot) if table.entity[slot as usize] == e => copy(slot as usize, (x, u, p, n, fs)),
-            _ => {
-                in_order = false;
-                break;
-            }
-        }
-    }
-    if !in_order {
+    let rows = particles.iter_mut().map(|(e, x, u, p, n, fs)| (e, (x, u, p, n, fs)));
+    if !walk_in_binning_order(&table.slot_of_query, &table.entity, rows, copy) {
         // Only if something changed the particle set within the step: slower but correct.
         for s in 0..table.len() {
             if let Ok((_, x, u, p, n, fs)) = particles.get_mut(table.entity[s]) {

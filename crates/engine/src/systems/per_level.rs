@@ -14,7 +14,7 @@
 //! only the coarse particles (the finest level always evaluates).
 
 use crate::components::{FreeSurface, HeldTerms, NumberDensity, Pressure};
-use crate::neighbours::ParticleTable;
+use crate::neighbours::{ParticleTable, walk_in_binning_order};
 use bevy_ecs::prelude::*;
 use glam::DMat2;
 
@@ -25,34 +25,24 @@ use glam::DMat2;
 pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
-    let restore = |t: &mut ParticleTable, s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
-        t.n[s] = n.0;
-        t.p[s] = p.0;
-        t.free_surface[s] = fs.0;
-        t.grad_p[s] = held.grad_p;
-        t.gradient_correction[s] = held.correction;
-    };
-    let mut in_order = true;
-    for (q, (e, n, p, fs, held)) in particles.iter().enumerate() {
-        match t.slot_of_query.get(q) {
-            Some(&slot) if t.entity[slot as usize] == e => {
-                if !t.active[slot as usize] {
-                    restore(t, slot as usize, (n, p, fs, held));
-                }
-            }
-            _ => {
-                in_order = false;
-                break;
-            }
+    let (slot_of_query, entity) = (&t.slot_of_query, &t.entity);
+    let (active, n_out, p_out, fs_out) = (&t.active, &mut t.n, &mut t.p, &mut t.free_surface);
+    let (grad_out, corr_out) = (&mut t.grad_p, &mut t.gradient_correction);
+    let mut restore = |s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
+        if !active[s] {
+            n_out[s] = n.0;
+            p_out[s] = p.0;
+            fs_out[s] = fs.0;
+            grad_out[s] = held.grad_p;
+            corr_out[s] = held.correction;
         }
-    }
-    if !in_order {
+    };
+    let rows = particles.iter().map(|(e, n, p, fs, held)| (e, (n, p, fs, held)));
+    if !walk_in_binning_order(slot_of_query, entity, rows, &mut restore) {
         // Only if something changed the particle set within the step: slower but correct.
-        for s in 0..t.len() {
-            if !t.active[s] {
-                let (_, n, p, fs, held) = particles.get(t.entity[s]).expect("every slot is a particle");
-                restore(t, s, (n, p, fs, held));
-            }
+        for (s, e) in entity.iter().enumerate().filter(|(s, _)| !active[*s]) {
+            let (_, n, p, fs, held) = particles.get(*e).expect("every slot is a particle");
+            restore(s, (n, p, fs, held));
         }
     }
 }
@@ -62,29 +52,16 @@ pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &
 /// components with the write-back). Walks the query in binning order, as the restore does.
 pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: Res<ParticleTable>) {
     let t = &*table;
-    let keeps = |s: usize| t.level[s] > 0 && t.active[s];
-    let store = |s: usize, held: &mut HeldTerms| {
-        held.grad_p = t.grad_p[s];
-        held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
-    };
-    let mut in_order = true;
-    for (q, (e, mut held)) in particles.iter_mut().enumerate() {
-        match t.slot_of_query.get(q) {
-            Some(&slot) if t.entity[slot as usize] == e => {
-                if keeps(slot as usize) {
-                    store(slot as usize, &mut held);
-                }
-            }
-            _ => {
-                in_order = false;
-                break;
-            }
+    let store = |s: usize, mut held: Mut<HeldTerms>| {
+        if t.level[s] > 0 && t.active[s] {
+            held.grad_p = t.grad_p[s];
+            held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
         }
-    }
-    if !in_order {
-        for s in (0..t.len()).filter(|&s| keeps(s)) {
-            let (_, mut held) = particles.get_mut(t.entity[s]).expect("every slot is a particle");
-            store(s, &mut held);
+    };
+    if !walk_in_binning_order(&t.slot_of_query, &t.entity, particles.iter_mut(), store) {
+        for (s, e) in t.entity.iter().enumerate().filter(|(s, _)| t.level[*s] > 0 && t.active[*s]) {
+            let (_, held) = particles.get_mut(*e).expect("every slot is a particle");
+            store(s, held);
         }
     }
 }
