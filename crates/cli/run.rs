@@ -316,7 +316,14 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         None => None,
     };
     let mut vtk = match opt.vtk_every {
-        Some(_) => Some(vtk::VtkWriter::create(out).map_err(|e| Failure::input(format!("cannot write {}: {e}", out.join("vtk").display())))?),
+        Some(_) => Some(
+            vtk::VtkWriter::create(
+                out,
+                viewer::Scales::of(&scene).pressure_pa,
+                &(0..=scene.levels.len() as u8).map(|l| sim.params().spacing(l)).collect::<Vec<_>>(),
+            )
+            .map_err(|e| Failure::input(format!("cannot write {}: {e}", out.join("vtk").display())))?,
+        ),
         None => None,
     };
     let n0 = sim.params().n0;
@@ -467,15 +474,15 @@ fn last_good_step(failed: &mut Simulation, snapshot: &[u8], good: u64, out: &Pat
     Simulation::replay(snapshot, failed.threads(), good).map_err(|e| Failure::run(format!("cannot rebuild the last good step {good}: {e}")))
 }
 
-/// The particles as CSV: `x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role`, in the
-/// world's order.
+/// The particles as CSV: `id,x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role`, in
+/// the world's order (`id` the row's index in it, the same as VTK's `id` and the viewer's).
 fn particles_csv(rows: &[ParticleRow], n0: f64) -> String {
     use std::fmt::Write as _;
-    let mut s = String::from("x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role\n");
-    for r in rows {
+    let mut s = String::from("id,x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role\n");
+    for (id, r) in rows.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{}",
+            "{id},{},{},{},{},{},{},{},{},{}",
             r.position.x,
             r.position.y,
             r.velocity.x,

@@ -3,15 +3,28 @@
 //! Entity paths (all in metres and seconds, on the `sim_time` timeline, with `step` as a second
 //! timeline):
 //!
-//! - `tank`: the inner faces of the walls and the slope (static line strip);
-//! - `bodies/<name>`: each rigid body's outline where it is;
-//! - `particles/<role>/level<k>`: 2D points per role (`fluid`, `wall`, `ghost`,
+//! - `world`: a static transform that mirrors y, so that the 2D view, which draws y downwards
+//!   (its view coordinates are not applied, rerun-io/rerun#1387), shows gravity pointing down
+//!   the screen; everything drawn in the flow's frame lies under it, with its own coordinates
+//!   (a particle's position reads as it is in the scene);
+//! - `world/tank`: the inner faces of the walls and the slope (static line strip);
+//! - `world/bodies/<name>`: each rigid body's outline where it is;
+//! - `world/particles/<role>/level<k>`: 2D points per role (`fluid`, `wall`, `ghost`,
 //!   `moving_wall`, `moving_ghost`) and resolution level, radius half the level's spacing,
-//!   coloured by the chosen field (`--color-by`: pressure, speed, n, level, free-surface);
+//!   coloured by the chosen field (`--color-by`: pressure, speed, n, level, free-surface), each
+//!   point carrying its values (`id`, `pressure_pa`, `speed_m_s`, `n_over_n0`, `level`,
+//!   `role`, `free_surface`), shown when it is hovered or selected;
+//! - `world/legend/scale`, `world/legend/labels`: the colour scale beside the tank, labelled
+//!   with its field, unit and range;
 //! - `probes/<name>`: every probe sample (front position, gauges, pressure, run-up);
-//! - `stats/max_speed_m_s`, `stats/dt_s`, `stats/n_over_n0_min`, `stats/n_over_n0_max`;
+//! - `stats/max_speed_m_s`, `stats/dt_us` (the time step in microseconds), `stats/n_over_n0_min`,
+//!   `stats/n_over_n0_max`;
 //! - `energy/kinetic_j_per_m`, `energy/potential_j_per_m` (fluid, per metre of depth, potential
 //!   measured from the bottom).
+//!
+//! The recording carries its blueprint (the viewer's layout): the particles large on the left;
+//! on the right the energy, the health series (time step, largest speed, `n/n0` range, one tab
+//! each) and the probes; the time panel follows the newest frame.
 //!
 //! Frames are logged every K steps (`output.rerun_every_steps`, or `--rerun-every K`) and at the
 //! end; probe samples whenever they are taken.
@@ -61,8 +74,39 @@ pub enum ColorBy {
     FreeSurface,
 }
 
-/// The points of one role and level: positions and colours.
-type PointGroup = (Role, u8, Vec<(f32, f32)>, Vec<rerun::Color>);
+/// The scales of a scene's colour maps: `rho0 g H` and `2 sqrt(g H)`, with `H` the highest top
+/// of its water blocks (the initial depth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scales {
+    /// Hydrostatic pressure at the bottom of the initial water, Pa.
+    pub pressure_pa: f64,
+    /// Twice the shallow-water wave speed of the initial depth, m/s.
+    pub speed_m_s: f64,
+    /// Magnitude of gravity, m/s^2.
+    pub g: f64,
+}
+
+impl Scales {
+    /// The scales of `scene`.
+    pub fn of(scene: &Scene) -> Self {
+        let n = &scene.numerics;
+        let g = (n.gravity_m_s2.0.powi(2) + n.gravity_m_s2.1.powi(2)).sqrt();
+        let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        Self { pressure_pa: (n.density_kg_m3 * g * depth).max(1e-9), speed_m_s: (2.0 * (g * depth).sqrt()).max(1e-9), g }
+    }
+}
+
+/// The points of one role and level: positions, colours and the values each point carries.
+#[derive(Default)]
+struct PointGroup {
+    points: Vec<(f32, f32)>,
+    colours: Vec<rerun::Color>,
+    id: Vec<u32>,
+    pressure: Vec<f64>,
+    speed: Vec<f64>,
+    n: Vec<f64>,
+    free_surface: Vec<bool>,
+}
 
 /// An open recording.
 pub struct Viewer {
@@ -70,19 +114,21 @@ pub struct Viewer {
     every: u64,
     color_by: ColorBy,
     scene: Scene,
-    pressure_scale: f64,
-    speed_scale: f64,
-    g: f64,
+    scales: Scales,
 }
 
 fn rr_err(e: impl std::fmt::Display) -> String {
     format!("rerun: {e}")
 }
 
+/// The entity under which everything is drawn in the flow's frame (y up on the screen).
+const WORLD: &str = "world";
+
 impl Viewer {
-    /// Opens the recording and logs the static tank.
+    /// Opens the recording with its blueprint and logs the static parts: the mirror of y, the
+    /// tank and the colour legend.
     pub fn open(target: &Target, scene: &Scene, every: u64, color_by: ColorBy) -> Result<Self, String> {
-        let builder = rerun::RecordingStreamBuilder::new("mrmps");
+        let builder = rerun::RecordingStreamBuilder::new("mrmps").with_blueprint(blueprint(scene));
         let rec = match target {
             Target::Spawn => builder.spawn().map_err(|e| {
                 // The SDK's message goes on for lines (install hints, the whole PATH): keep its first.
@@ -93,21 +139,14 @@ impl Viewer {
             Target::Connect(Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr_err)?,
             Target::Save(path) => builder.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?,
         };
-        let n = &scene.numerics;
-        let g = (n.gravity_m_s2.0.powi(2) + n.gravity_m_s2.1.powi(2)).sqrt();
-        let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
-        let v = Self {
-            rec,
-            every,
-            color_by,
-            scene: scene.clone(),
-            pressure_scale: (n.density_kg_m3 * g * depth).max(1e-9),
-            speed_scale: (2.0 * (g * depth).sqrt()).max(1e-9),
-            g,
-        };
+        let v = Self { rec, every, color_by, scene: scene.clone(), scales: Scales::of(scene) };
+        v.rec.log_static(WORLD, &rerun::Transform3D::from_scale((1.0, -1.0, 1.0))).map_err(rr_err)?;
         v.rec
-            .log_static("tank", &rerun::LineStrips2D::new([tank_outline(scene)]).with_colors([rerun::Color::from_rgb(60, 60, 60)]))
+            .log_static(format!("{WORLD}/tank"), &rerun::LineStrips2D::new([tank_outline(scene)]).with_colors([rerun::Color::from_rgb(60, 60, 60)]))
             .map_err(rr_err)?;
+        let (scale, labels) = v.legend();
+        v.rec.log_static(format!("{WORLD}/legend/scale"), &scale).map_err(rr_err)?;
+        v.rec.log_static(format!("{WORLD}/legend/labels"), &labels).map_err(rr_err)?;
         Ok(v)
     }
 
@@ -126,48 +165,55 @@ impl Viewer {
         Ok(())
     }
 
-    /// Logs the particles (`rows`, the current state), the bodies and the health and energy
-    /// series.
+    /// Logs the particles (`rows`, the current state, in the world's order: a row's index is
+    /// the particle's id), the bodies and the health and energy series.
     pub fn frame(&self, sim: &Simulation, rows: &[ParticleRow]) -> Result<(), String> {
         let t = sim.time();
         self.rec.set_time_sequence("step", sim.steps() as i64);
         self.rec.set_duration_secs("sim_time", t);
         let params = sim.params();
         let stats = sim.stats();
-        let mut groups: Vec<PointGroup> = Vec::new();
+        let mut groups: Vec<((Role, u8), PointGroup)> = Vec::new();
         let (mut kinetic, mut potential) = (0.0, 0.0);
-        for r in rows {
+        for (id, r) in rows.iter().enumerate() {
             if r.role == Role::Fluid {
                 let m = params.rho0 * params.spacing(r.level).powi(2);
                 kinetic += 0.5 * m * r.velocity.length_squared();
-                potential += m * self.g * r.position.y;
+                potential += m * self.scales.g * r.position.y;
             }
             let colour = self.colour(r, params.n0);
-            let g = match groups.iter_mut().position(|(role, level, ..)| *role == r.role && *level == r.level) {
-                Some(k) => &mut groups[k],
+            let key = (r.role, r.level);
+            let g = match groups.iter().position(|(k, _)| *k == key) {
+                Some(k) => &mut groups[k].1,
                 None => {
-                    groups.push((r.role, r.level, Vec::new(), Vec::new()));
-                    groups.last_mut().unwrap()
+                    groups.push((key, PointGroup::default()));
+                    &mut groups.last_mut().unwrap().1
                 }
             };
-            g.2.push((r.position.x as f32, r.position.y as f32));
-            g.3.push(colour);
+            g.points.push((r.position.x as f32, r.position.y as f32));
+            g.colours.push(colour);
+            g.id.push(id as u32);
+            g.pressure.push(r.pressure);
+            g.speed.push(r.velocity.length());
+            g.n.push(r.number_density / params.n0);
+            g.free_surface.push(r.free_surface);
         }
-        for (role, level, points, colours) in groups {
+        for ((role, level), g) in groups {
             let radius = 0.5 * params.spacing(level) as f32;
-            self.rec
-                .log(format!("particles/{}/level{level}", role.name()), &rerun::Points2D::new(points).with_radii([radius]).with_colors(colours))
-                .map_err(rr_err)?;
+            let path = format!("{WORLD}/particles/{}/level{level}", role.name());
+            let count = g.points.len();
+            self.rec.log(path.as_str(), &rerun::Points2D::new(g.points).with_radii([radius]).with_colors(g.colours)).map_err(rr_err)?;
+            self.rec.log(path.as_str(), &particle_values(g.id, g.pressure, g.speed, g.n, g.free_surface, level, role, count)).map_err(rr_err)?;
         }
         for body in &self.scene.bodies {
             let d = body.motion.kinematics().displacement(t);
             let mut outline: Vec<(f32, f32)> = body.vertices_m.iter().map(|v| ((v.0 + d.x) as f32, (v.1 + d.y) as f32)).collect();
             outline.push(outline[0]);
-            self.rec.log(format!("bodies/{}", body.name), &rerun::LineStrips2D::new([outline])).map_err(rr_err)?;
+            self.rec.log(format!("{WORLD}/bodies/{}", body.name), &rerun::LineStrips2D::new([outline])).map_err(rr_err)?;
         }
         for (path, v) in [
             ("stats/max_speed_m_s", stats.max_speed),
-            ("stats/dt_s", sim.dt()),
+            ("stats/dt_us", sim.dt() * 1e6),
             ("stats/n_over_n0_min", stats.min_n_ratio),
             ("stats/n_over_n0_max", stats.max_n_ratio),
             ("energy/kinetic_j_per_m", kinetic),
@@ -176,6 +222,70 @@ impl Viewer {
             self.rec.log(path, &rerun::Scalars::new([v])).map_err(rr_err)?;
         }
         Ok(())
+    }
+
+    /// The colour scale as boxes beside the tank, bottom to top, its ends and middle labelled
+    /// (field, unit and range); for the level and the free-surface flag, one box per value.
+    fn legend(&self) -> (rerun::Boxes2D, rerun::Points2D) {
+        // Beside the right wall, clear of its ghost layers; the labels (centred on their
+        // points, their width in screen units) about a label's width further right.
+        let t = &self.scene.tank;
+        let span = t.width_m.max(t.height_m);
+        let h = 0.6 * t.height_m;
+        let (x, w) = (t.width_m + 0.05 * span, 0.03 * span);
+        let kpa = |v: f64| if v >= 1000.0 { format!("{:.1} kPa", v / 1000.0) } else { format!("{v:.0} Pa") };
+        // (colour, label) from the bottom up.
+        let cells: Vec<(rerun::Color, String)> = match self.color_by {
+            ColorBy::Level => (0..=self.scene.levels.len() as u8)
+                .map(|l| {
+                    (viridis(f64::from(l) / 3.0), format!("level {l}, {} m", self.scene.numerics.spacing_m * f64::from(self.scene.spacing_ratio(l))))
+                })
+                .collect(),
+            ColorBy::FreeSurface => vec![(FS_INSIDE, "inside".to_string()), (FS_SURFACE, "free surface".to_string())],
+            field => {
+                const CELLS: usize = 9;
+                let (lo, hi, name) = match field {
+                    ColorBy::Pressure => (0.0, self.scales.pressure_pa, "pressure"),
+                    ColorBy::Speed => (0.0, self.scales.speed_m_s, "speed"),
+                    _ => (0.9, 1.1, "n/n0"),
+                };
+                let fmt = |v: f64| match field {
+                    ColorBy::Pressure => kpa(v),
+                    ColorBy::Speed => format!("{v:.2} m/s"),
+                    _ => format!("{v:.2}"),
+                };
+                (0..CELLS)
+                    .map(|k| {
+                        let f = k as f64 / (CELLS - 1) as f64;
+                        let label = match k {
+                            0 => format!("{} or less", fmt(lo)),
+                            k if k == CELLS / 2 => format!("{name}, {}", fmt(lo + f * (hi - lo))),
+                            k if k == CELLS - 1 => format!("{} or more", fmt(hi)),
+                            _ => String::new(),
+                        };
+                        (viridis(f), label)
+                    })
+                    .collect()
+            }
+        };
+        // Each cell a box whose outline is half its height thick, so that it reads filled
+        // (2D boxes are drawn as outlines); the labels on points to the right of the scale.
+        let dy = h / cells.len() as f64;
+        let centre = |k: usize| ((k as f64 + 0.5) * dy) as f32;
+        let scale = rerun::Boxes2D::from_centers_and_half_sizes(
+            (0..cells.len()).map(|k| ((x + 0.5 * w) as f32, centre(k))),
+            // One half-size per box: it is the archetype's required component, so it sets the count.
+            vec![((0.5 * w - 0.25 * dy).max(0.0) as f32, (0.25 * dy) as f32); cells.len()],
+        )
+        .with_colors(cells.iter().map(|c| c.0))
+        .with_radii([rerun::Radius::new_scene_units((0.25 * dy) as f32)]);
+        let labelled: Vec<usize> = (0..cells.len()).filter(|&k| !cells[k].1.is_empty()).collect();
+        let labels = rerun::Points2D::new(labelled.iter().map(|&k| ((x + w + 0.1 * span) as f32, centre(k))))
+            .with_radii([rerun::Radius::new_ui_points(1.0)])
+            .with_colors([rerun::Color::from_rgb(200, 200, 200)])
+            .with_labels(labelled.iter().map(|&k| cells[k].1.clone()))
+            .with_show_labels(true);
+        (scale, labels)
     }
 
     fn colour(&self, r: &ParticleRow, n0: f64) -> rerun::Color {
@@ -188,13 +298,11 @@ impl Viewer {
             };
         }
         let x = match self.color_by {
-            ColorBy::Pressure => r.pressure / self.pressure_scale,
-            ColorBy::Speed => r.velocity.length() / self.speed_scale,
+            ColorBy::Pressure => r.pressure / self.scales.pressure_pa,
+            ColorBy::Speed => r.velocity.length() / self.scales.speed_m_s,
             ColorBy::N => (r.number_density / n0 - 0.9) / 0.2,
             ColorBy::Level => f64::from(r.level) / 3.0,
-            ColorBy::FreeSurface => {
-                return if r.free_surface { rerun::Color::from_rgb(250, 200, 30) } else { rerun::Color::from_rgb(30, 100, 200) };
-            }
+            ColorBy::FreeSurface => return if r.free_surface { FS_SURFACE } else { FS_INSIDE },
         };
         viridis(x)
     }
@@ -203,6 +311,62 @@ impl Viewer {
     pub fn finish(self) -> Result<(), String> {
         self.rec.flush_blocking().map_err(rr_err)
     }
+}
+
+/// Colours of the free-surface flag.
+const FS_SURFACE: rerun::Color = rerun::Color(rerun::datatypes::Rgba32(0xfac8_1eff));
+const FS_INSIDE: rerun::Color = rerun::Color(rerun::datatypes::Rgba32(0x1e64_c8ff));
+
+/// The values each point of a group carries, one per point (`level` and `role` are the group's).
+#[allow(clippy::too_many_arguments)]
+fn particle_values(
+    id: Vec<u32>,
+    pressure: Vec<f64>,
+    speed: Vec<f64>,
+    n: Vec<f64>,
+    free_surface: Vec<bool>,
+    level: u8,
+    role: Role,
+    count: usize,
+) -> rerun::AnyValues {
+    use rerun::components::Scalar;
+    use rerun::external::arrow::array::{BooleanArray, StringArray, UInt8Array, UInt32Array};
+    use std::sync::Arc;
+    rerun::AnyValues::default()
+        .with_component_from_data("id", Arc::new(UInt32Array::from(id)))
+        .with_component::<Scalar>("pressure_pa", pressure)
+        .with_component::<Scalar>("speed_m_s", speed)
+        .with_component::<Scalar>("n_over_n0", n)
+        .with_component_from_data("level", Arc::new(UInt8Array::from(vec![level; count])))
+        .with_component_from_data("role", Arc::new(StringArray::from(vec![role.name(); count])))
+        .with_component_from_data("free_surface", Arc::new(BooleanArray::from(free_surface)))
+}
+
+/// The layout: the particles large on the left; the energy, the health series (one tab each)
+/// and the probes on the right; the time panel on `sim_time`, following the newest frame.
+fn blueprint(scene: &Scene) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::components::{PanelState, PlayState};
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, Tabs, TimePanel, TimeSeriesView, Vertical,
+    };
+    // Origin at the root, so that the mirror at `world` applies (a view's own origin has none).
+    let particles = Spatial2DView::new("particles (y up)").with_origin("/").with_contents([format!("/{WORLD}/**")]);
+    let health = Tabs::new([
+        TimeSeriesView::new("time step, µs").with_origin("/stats").with_contents(["/stats/dt_us"]).into(),
+        TimeSeriesView::new("largest speed, m/s").with_origin("/stats").with_contents(["/stats/max_speed_m_s"]).into(),
+        TimeSeriesView::new("n/n0, smallest and largest")
+            .with_origin("/stats")
+            .with_contents(["/stats/n_over_n0_min", "/stats/n_over_n0_max"])
+            .into(),
+    ]);
+    let mut plots: Vec<ContainerLike> = vec![TimeSeriesView::new("energy, J/m").with_origin("/energy").into(), health.into()];
+    if !scene.probes.is_empty() {
+        plots.push(TimeSeriesView::new("probes").with_origin("/probes").into());
+    }
+    Blueprint::new(Horizontal::new([particles.into(), Vertical::new(plots).into()]).with_column_shares([2.0, 1.0]))
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Expanded))
+        .with_time_panel(TimePanel::new().with_timeline("sim_time").with_play_state(PlayState::Following))
 }
 
 /// The inner faces: left wall, bottom, slope or right wall.

@@ -18,6 +18,8 @@
 //!   from SR's; CSV and bar chart in docs/validation/.
 //! - `rerun-overhead [--until S]`: the paper dam break with and without Rerun logging.
 //! - `report`: speed against error over a sweep of layouts (docs/report/).
+//! - `screenshots [--until S]`: the Rerun viewer and ParaView on the paper dam break at t = S,
+//!   as PNG files in docs/images/ (the README's pictures).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
 
 mod bench;
@@ -27,6 +29,7 @@ mod extended_tank;
 mod landslide;
 mod overhead;
 mod report;
+mod screenshots;
 mod stress;
 mod validate;
 
@@ -49,8 +52,9 @@ fn main() -> ExitCode {
         Some("extended-tank") => extended_tank::run(&args[1..]),
         Some("rerun-overhead") => overhead::run(&args[1..]),
         Some("report") => report::run(&args[1..]),
+        Some("screenshots") => screenshots::run(&args[1..]),
         Some("stress") => stress::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | stress>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress>"
             .to_string()),
     };
     match result {
