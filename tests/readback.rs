@@ -11,8 +11,8 @@
 //!   must draw the floor's ghost particles below the water in its 2D view (issue 14: the view
 //!   draws y downwards, so the recording mirrors y under `world`), carry its blueprint (the
 //!   particle view, the energy, health and probe plots) and, on every point of the last frame,
-//!   the particle's id, pressure, speed, `n/n0`, level, role and free-surface flag as
-//!   `final_particles.csv` has them;
+//!   the particle's id, pressure, speed, `n/n0` (to f32 precision, the viewer's), level, role and
+//!   free-surface flag as `final_particles.csv` has them;
 //! - the VTK frames of the MR run (`--vtk 200`, binary: raw appended arrays) must be read by
 //!   VTK's own XML PolyData reader with the run's particle count and, for the last frame, every
 //!   array of `final_particles.csv` (id, positions, velocities, pressures, `n/n0`, levels, roles,
@@ -282,16 +282,20 @@ rows = list(csv.DictReader(open(final_csv)))
 checked = 0
 for path, entry in sorted(last.items()):
     pos = np.array(entry["Points2D:positions"][1].to_pylist(), dtype=np.float32).reshape(-1, 2)
-    got = {name: entry[name][1].to_pylist() for name in ("id", "pressure_pa", "speed_m_s", "n_over_n0", "level", "role", "free_surface")}
-    assert all(len(v) == len(pos) for v in got.values()), (path, {k: len(v) for k, v in got.items()}, len(pos))
+    got = {name: entry[name][1].to_pylist() for name in ("id", "pressure_pa", "speed_m_s", "n_over_n0", "free_surface", "level", "role")}
+    # One value per point; the group's level and role once for all of them.
+    assert all(len(got[v]) == len(pos) for v in ("id", "pressure_pa", "speed_m_s", "n_over_n0", "free_surface")), (path, len(pos))
+    assert len(got["level"]) == 1 and len(got["role"]) == 1, path
+    f32 = np.float32
     for k, i in enumerate(got["id"]):
         r = rows[i]
         assert int(r["id"]) == i
-        assert pos[k, 0] == np.float32(float(r["x_m"])) and pos[k, 1] == np.float32(float(r["y_m"])), (path, i)
-        assert got["pressure_pa"][k] == float(r["p_pa"]) and got["n_over_n0"][k] == float(r["n_over_n0"]), (path, i)
+        assert pos[k, 0] == f32(float(r["x_m"])) and pos[k, 1] == f32(float(r["y_m"])), (path, i)
+        # The viewer's precision (f32), as the positions.
+        assert f32(got["pressure_pa"][k]) == f32(float(r["p_pa"])) and f32(got["n_over_n0"][k]) == f32(float(r["n_over_n0"])), (path, i)
         speed = float(np.hypot(float(r["u_m_s"]), float(r["v_m_s"])))
-        assert abs(got["speed_m_s"][k] - speed) <= 1e-12 * max(speed, 1e-30), (path, i, got["speed_m_s"][k], speed)
-        assert str(got["level"][k]) == r["level"] and got["role"][k] == r["role"] and int(got["free_surface"][k]) == int(r["free_surface"]), (path, i)
+        assert abs(got["speed_m_s"][k] - speed) <= 1e-6 * max(speed, 1e-30), (path, i, got["speed_m_s"][k], speed)
+        assert str(got["level"][0]) == r["level"] and got["role"][0] == r["role"] and int(got["free_surface"][k]) == int(r["free_surface"]), (path, i)
         checked += 1
 assert checked == len(rows), (checked, len(rows))
 print(f"2D view of / with /world mirrored (scale {scale}): {len(floor)} floor ghosts drawn below {len(fluid)} fluid particles; "

@@ -115,6 +115,9 @@ pub struct Viewer {
     color_by: ColorBy,
     scene: Scene,
     scales: Scales,
+    /// Whether the groups' ids (the same at every frame: a particle's role and level never
+    /// change, nor its place in the world's order) have been logged, once, as static data.
+    ids_logged: std::cell::Cell<bool>,
 }
 
 fn rr_err(e: impl std::fmt::Display) -> String {
@@ -139,7 +142,7 @@ impl Viewer {
             Target::Connect(Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr_err)?,
             Target::Save(path) => builder.save(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?,
         };
-        let v = Self { rec, every, color_by, scene: scene.clone(), scales: Scales::of(scene) };
+        let v = Self { rec, every, color_by, scene: scene.clone(), scales: Scales::of(scene), ids_logged: std::cell::Cell::new(false) };
         v.rec.log_static(WORLD, &rerun::Transform3D::from_scale((1.0, -1.0, 1.0))).map_err(rr_err)?;
         v.rec
             .log_static(format!("{WORLD}/tank"), &rerun::LineStrips2D::new([tank_outline(scene)]).with_colors([rerun::Color::from_rgb(60, 60, 60)]))
@@ -201,10 +204,13 @@ impl Viewer {
         for ((role, level), g) in groups {
             let radius = 0.5 * params.spacing(level) as f32;
             let path = format!("{WORLD}/particles/{}/level{level}", role.name());
-            let count = g.points.len();
             self.rec.log(path.as_str(), &rerun::Points2D::new(g.points).with_radii([radius]).with_colors(g.colours)).map_err(rr_err)?;
-            self.rec.log(path.as_str(), &particle_values(g.id, g.pressure, g.speed, g.n, g.free_surface, level, role, count)).map_err(rr_err)?;
+            if !self.ids_logged.get() {
+                self.rec.log_static(path.as_str(), &group_values(g.id, level, role)).map_err(rr_err)?;
+            }
+            self.rec.log(path.as_str(), &particle_values(g.pressure, g.speed, g.n, g.free_surface)).map_err(rr_err)?;
         }
+        self.ids_logged.set(true);
         for body in &self.scene.bodies {
             let d = body.motion.kinematics().displacement(t);
             let mut outline: Vec<(f32, f32)> = body.vertices_m.iter().map(|v| ((v.0 + d.x) as f32, (v.1 + d.y) as f32)).collect();
@@ -317,29 +323,28 @@ impl Viewer {
 const FS_SURFACE: rerun::Color = rerun::Color(rerun::datatypes::Rgba32(0xfac8_1eff));
 const FS_INSIDE: rerun::Color = rerun::Color(rerun::datatypes::Rgba32(0x1e64_c8ff));
 
-/// The values each point of a group carries, one per point (`level` and `role` are the group's).
-#[allow(clippy::too_many_arguments)]
-fn particle_values(
-    id: Vec<u32>,
-    pressure: Vec<f64>,
-    speed: Vec<f64>,
-    n: Vec<f64>,
-    free_surface: Vec<bool>,
-    level: u8,
-    role: Role,
-    count: usize,
-) -> rerun::AnyValues {
-    use rerun::components::Scalar;
-    use rerun::external::arrow::array::{BooleanArray, StringArray, UInt8Array, UInt32Array};
+/// The values each point of a group carries at a frame, one per point, in `f32` as the
+/// positions are (the viewer's precision).
+fn particle_values(pressure: Vec<f64>, speed: Vec<f64>, n: Vec<f64>, free_surface: Vec<bool>) -> rerun::AnyValues {
+    use rerun::external::arrow::array::{BooleanArray, Float32Array};
+    use std::sync::Arc;
+    let f32s = |v: Vec<f64>| Arc::new(Float32Array::from(v.into_iter().map(|x| x as f32).collect::<Vec<f32>>()));
+    rerun::AnyValues::default()
+        .with_component_from_data("pressure_pa", f32s(pressure))
+        .with_component_from_data("speed_m_s", f32s(speed))
+        .with_component_from_data("n_over_n0", f32s(n))
+        .with_component_from_data("free_surface", Arc::new(BooleanArray::from(free_surface)))
+}
+
+/// What a group's points carry at every frame, logged once: their ids, one per point, and the
+/// group's `level` and `role`, once for all of them.
+fn group_values(id: Vec<u32>, level: u8, role: Role) -> rerun::AnyValues {
+    use rerun::external::arrow::array::{StringArray, UInt8Array, UInt32Array};
     use std::sync::Arc;
     rerun::AnyValues::default()
         .with_component_from_data("id", Arc::new(UInt32Array::from(id)))
-        .with_component::<Scalar>("pressure_pa", pressure)
-        .with_component::<Scalar>("speed_m_s", speed)
-        .with_component::<Scalar>("n_over_n0", n)
-        .with_component_from_data("level", Arc::new(UInt8Array::from(vec![level; count])))
-        .with_component_from_data("role", Arc::new(StringArray::from(vec![role.name(); count])))
-        .with_component_from_data("free_surface", Arc::new(BooleanArray::from(free_surface)))
+        .with_component_from_data("level", Arc::new(UInt8Array::from(vec![level])))
+        .with_component_from_data("role", Arc::new(StringArray::from(vec![role.name()])))
 }
 
 /// The layout: the particles large on the left; the energy, the health series (one tab each)
