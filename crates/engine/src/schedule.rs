@@ -135,9 +135,18 @@ fn chained_stages(schedule: &mut Schedule) {
     }
 }
 
-/// The step schedule for a scene with `features`: only the systems it needs.
+/// Build settings that refuse a schedule with ambiguous system order.
+fn strict() -> bevy_ecs::schedule::ScheduleBuildSettings {
+    bevy_ecs::schedule::ScheduleBuildSettings { ambiguity_detection: bevy_ecs::schedule::LogLevel::Error, ..Default::default() }
+}
+
+/// The step schedule for a scene with `features`: only the systems it needs. Built with
+/// ambiguity detection at error level: two systems that share data with no order between them
+/// (a system added to a stage that races another, say) make the build fail, at
+/// [`crate::Simulation::new`] or at the first step after a system is added.
 pub fn step_schedule(features: Features) -> Schedule {
     let mut s = Schedule::new(MpsStepSchedule);
+    s.set_build_settings(strict());
     chained_stages(&mut s);
     s.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
     if features.viscosity {
@@ -147,7 +156,16 @@ pub fn step_schedule(features: Features) -> Schedule {
     if features.multi_resolution {
         s.add_systems(multi_resolution::number_density_mr.in_set(MpsStep::NumberDensity));
         if features.per_level_time_steps {
-            s.add_systems(per_level::restore_held_terms.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
+            // Before the balancing of interface forces: they touch different fields (the restore
+            // the held slots' n, P, flag, gradient and correction; the balancing the pair
+            // factors), but a schedule with no order between two systems that share data is
+            // refused (tests below).
+            s.add_systems(
+                per_level::restore_held_terms
+                    .in_set(MpsStep::NumberDensity)
+                    .after(multi_resolution::number_density_mr)
+                    .before(multi_resolution::symmetrize_pair_forces),
+            );
         }
         if features.balanced_interface_forces {
             s.add_systems(multi_resolution::symmetrize_pair_forces.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
@@ -181,7 +199,9 @@ pub fn step_schedule(features: Features) -> Schedule {
     s.add_systems((advance_clock, check_health).chain().in_set(MpsStep::Diagnostics));
     s.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
     if features.profiles {
-        s.add_systems(sample_profiles.in_set(MpsStep::Output));
+        // Both write the probes' buffers (different ones): an order, so that the schedule has
+        // no ambiguity.
+        s.add_systems(sample_profiles.in_set(MpsStep::Output).after(sample_probes));
     }
     s
 }
@@ -190,6 +210,7 @@ pub fn step_schedule(features: Features) -> Schedule {
 /// takes the `t = 0` probe samples.
 pub fn initial_schedule(features: Features) -> Schedule {
     let mut s = Schedule::new(MpsInitialSchedule);
+    s.set_build_settings(strict());
     let mr = features.multi_resolution;
     s.add_systems(
         (
@@ -205,4 +226,42 @@ pub fn initial_schedule(features: Features) -> Schedule {
             .chain(),
     );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every combination of the optional terms.
+    fn all_features() -> impl Iterator<Item = Features> {
+        (0..1u32 << 8).map(|m| {
+            let on = |k: u32| m & (1 << k) != 0;
+            Features {
+                viscosity: on(0),
+                collision: on(1),
+                multi_resolution: on(2),
+                balanced_interface_forces: on(3),
+                coarse_gradient_correction: on(4),
+                per_level_time_steps: on(5),
+                moving_bodies: on(6),
+                profiles: on(7),
+            }
+        })
+    }
+
+    #[test]
+    fn schedules_have_no_ambiguous_system_order() {
+        // Two systems that touch the same data with no order between them would run in either
+        // order (and, on several threads, at once): bevy_ecs reports each such pair, here as an
+        // error, for every combination of the optional terms.
+        for features in all_features() {
+            for mut schedule in [step_schedule(features), initial_schedule(features)] {
+                assert_eq!(schedule.get_build_settings().ambiguity_detection, bevy_ecs::schedule::LogLevel::Error);
+                let mut world = World::new();
+                if let Err(e) = schedule.initialize(&mut world) {
+                    panic!("{features:?}: {}", e.to_string(schedule.graph(), &world));
+                }
+            }
+        }
+    }
 }

@@ -96,7 +96,9 @@ impl Simulation {
         }
         let mut init = initial_schedule(features);
         pool.install(|| init.run(&mut world));
-        let step = step_schedule(features);
+        let mut step = step_schedule(features);
+        // Built now, so that a schedule with ambiguous system order is an error here.
+        step.initialize(&mut world).map_err(|e| format!("the step schedule: {}", e.to_string(step.graph(), &world)))?;
         Ok(Self { world, step, pool, counts })
     }
 
