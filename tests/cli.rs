@@ -461,3 +461,50 @@ fn a_damaged_checkpoint_is_refused_in_one_line() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn set_overrides_a_scene_value_and_bad_overrides_are_one_error_line() {
+    // The paper dam break at twice its spacing: the fluid block of 0.146 x 0.292 m holds a
+    // quarter of the particles (40 x 80 instead of 80 x 160).
+    let dir = temp_dir("set");
+    let out = dir.join("out");
+    let o = mrmps(&[
+        "run",
+        "scenes/dam_break.ron",
+        "--set",
+        "numerics.spacing_m=0.00365",
+        "--until",
+        "0.02",
+        "--threads",
+        "2",
+        "--checkpoint-every",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"overrides\": [\"numerics.spacing_m=0.00365\"]"), "{summary}");
+    assert!(summary.contains("\"fluid_particles\": 3200,"), "{summary}");
+    // The checkpoint holds the overridden scene: the resumed run is the coarser one.
+    let again = dir.join("again");
+    let o = mrmps(&["resume", out.join("checkpoint.mrmps").to_str().unwrap(), "--until", "0.03", "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(again.join("summary.json")).unwrap().contains("\"fluid_particles\": 3200,"));
+    // `check` says what it overrode.
+    let o = mrmps(&["check", "scenes/dam_break.ron", "--set", "end_time_s=0.5", "--set", "numerics.time_stepping=Global"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("override: end_time_s=0.5") && text.contains("end time 0.5 s"), "{text}{}", stderr(&o));
+    for (set, says) in [
+        ("numerics.spacing_x=1", &["--set numerics.spacing_x=1", "spacing_x"][..]),
+        ("numerics.spacing_m=abc", &["--set numerics.spacing_m=abc", "Expected float"][..]),
+        ("numerics.spacing_m=-1", &["--set numerics.spacing_m=-1", "must be a finite number > 0"][..]),
+        ("fluid[3].max_m=(1, 1)", &["--set fluid[3].max_m", "fluid has no entry 3"][..]),
+        ("numerics.spacing_m", &["--set", "PATH=VALUE"][..]),
+    ] {
+        rejected(&mrmps(&["check", "scenes/dam_break.ron", "--set", set]), 2, says);
+        rejected(&mrmps(&["run", "scenes/dam_break.ron", "--set", set, "--out", dir.join("bad").to_str().unwrap()]), 2, says);
+    }
+    assert!(!dir.join("bad").exists(), "a refused run wrote its folder");
+    let _ = std::fs::remove_dir_all(dir);
+}

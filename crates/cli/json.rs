@@ -9,6 +9,7 @@ pub enum Value {
     Num(f64),
     Str(String),
     Obj(Vec<(String, Value)>),
+    Arr(Vec<Value>),
 }
 
 fn escape(s: &str, out: &mut String) {
@@ -52,6 +53,16 @@ fn write_value(v: &Value, indent: usize, out: &mut String) {
             }
             out.push_str(&"  ".repeat(indent));
             out.push('}');
+        }
+        Value::Arr(items) => {
+            out.push('[');
+            for (k, val) in items.iter().enumerate() {
+                if k > 0 {
+                    out.push_str(", ");
+                }
+                write_value(val, indent + 1, out);
+            }
+            out.push(']');
         }
     }
 }

@@ -12,6 +12,7 @@ mod viewer;
 mod vtk;
 
 use clap::{Parser, Subcommand};
+use mrmps_engine::overrides::Override;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,6 +29,10 @@ enum Command {
     Check {
         /// Scene file (RON).
         scene: PathBuf,
+        /// Override a value of the scene: PATH=VALUE, the path as in the file (e.g.
+        /// numerics.spacing_m=0.00365, fluid[0].max_m=(0.2,0.4)), the value in RON; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
         #[command(flatten)]
         memory: MemoryArgs,
     },
@@ -35,6 +40,11 @@ enum Command {
     Run {
         /// Scene file (RON).
         scene: PathBuf,
+        /// Override a value of the scene: PATH=VALUE, the path as in the file (e.g.
+        /// numerics.spacing_m=0.00365, end_time_s=0.5), the value in RON; repeatable. Recorded
+        /// in summary.json; checkpoints hold the overridden scene.
+        #[arg(long = "set", value_name = "PATH=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
         #[command(flatten)]
         args: RunArgs,
         #[command(flatten)]
@@ -108,7 +118,10 @@ struct RunArgs {
 impl RunArgs {
     fn options(self, memory: run::MemoryGuard) -> (PathBuf, run::RunOptions) {
         let RunArgs { out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } = self;
-        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory })
+        (
+            out,
+            run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory, overrides: Vec::new() },
+        )
     }
 }
 
@@ -149,10 +162,10 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Check { scene, memory } => run::check(&scene, &memory.guard()),
-        Command::Run { scene, args, memory } => {
+        Command::Check { scene, set, memory } => run::check(&scene, &set, &memory.guard()),
+        Command::Run { scene, set, args, memory } => {
             let (out, opt) = args.options(memory.guard());
-            run::run(&scene, &out, &opt)
+            run::run(&scene, &set, &out, &opt)
         }
         Command::Resume { checkpoint, args } => {
             // The checkpoint's particles were built once already.

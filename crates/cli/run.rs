@@ -6,6 +6,7 @@ use crate::progress::Progress;
 use crate::{Failure, viewer, vtk};
 use mrmps_engine::Simulation;
 use mrmps_engine::build::{self, RoleCounts};
+use mrmps_engine::overrides::Override;
 use mrmps_engine::params::MpsParams;
 use mrmps_engine::scene::{Probe, Scene};
 use mrmps_engine::sim::ParticleRow;
@@ -14,22 +15,26 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-fn load(path: &Path) -> Result<Scene, Failure> {
-    Scene::load(path).map_err(|e| Failure::input(e.to_string()))
+/// The scene of `path` with `overrides`, and its text.
+fn load(path: &Path, overrides: &[Override]) -> Result<(Scene, String), Failure> {
+    Scene::load_with(path, overrides).map_err(|e| Failure::input(e.to_string()))
 }
 
 fn counts_line(c: &RoleCounts) -> String {
     format!("particles: {} (fluid {}, wall {}, ghost {})", c.total(), c.fluid, c.wall, c.ghost)
 }
 
-/// `mrmps check SCENE`.
-pub fn check(path: &Path, memory: &MemoryGuard) -> Result<(), Failure> {
-    let scene = load(path)?;
+/// `mrmps check SCENE [--set PATH=VALUE ...]`.
+pub fn check(path: &Path, overrides: &[Override], memory: &MemoryGuard) -> Result<(), Failure> {
+    let (scene, _) = load(path, overrides)?;
     check_memory(&scene, memory)?;
     let particles = build::particles(&scene);
     let counts = RoleCounts::of(&particles);
     let p = MpsParams::from_scene(&scene);
     println!("{}: scene {:?} is valid", path.display(), scene.name);
+    for o in overrides {
+        println!("override: {o}");
+    }
     println!("{}", counts_line(&counts));
     if p.levels > 1 {
         let per_level: Vec<String> = (0..p.levels)
@@ -181,6 +186,7 @@ impl ProbeFiles {
 }
 
 /// What `mrmps run` is asked for besides the scene and the folder.
+#[derive(Clone)]
 pub struct RunOptions {
     /// Simulated end time, s (default: the scene's).
     pub until: Option<f64>,
@@ -200,6 +206,9 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
     /// The memory guard.
     pub memory: MemoryGuard,
+    /// The scene overrides of `run --set` (for summary.json; a resumed run's scene already
+    /// holds its run's).
+    pub overrides: Vec<Override>,
 }
 
 /// The memory guard: a scene whose particles would need more than the limit is refused before
@@ -249,14 +258,14 @@ fn check_memory(scene: &Scene, guard: &MemoryGuard) -> Result<(), Failure> {
 }
 
 /// `mrmps run SCENE --out DIR [options]`.
-pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
-    let scene = load(path)?;
+pub fn run(path: &Path, overrides: &[Override], out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+    let (scene, text) = load(path, overrides)?;
     check_memory(&scene, &opt.memory)?;
-    let text = fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read scene file: {e}", path.display())))?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;
     let sim = Simulation::new(&scene, threads).map_err(Failure::run)?;
-    drive(&scene, &text, sim, out, opt)
+    let opt = RunOptions { overrides: overrides.to_vec(), ..opt.clone() };
+    drive(&scene, &text, sim, out, &opt)
 }
 
 /// `mrmps resume CHECKPOINT --out DIR [options]`: continues the run the checkpoint was taken
@@ -427,7 +436,7 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         (None, Some(signal)) => Status::Interrupted(format!("interrupted by {signal} at step {} (t = {:.6} s)", sim.steps(), sim.time())),
         (None, None) => Status::Completed,
     };
-    let summary = summary_json(&scene, last, wall, rate, &status);
+    let summary = summary_json(&scene, last, wall, rate, &status, &opt.overrides);
     write_atomic(&out.join("summary.json"), json::to_string(&summary))
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", out.join("summary.json").display())))?;
     match status {
@@ -506,7 +515,7 @@ enum Status {
     Interrupted(String),
 }
 
-fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, status: &Status) -> Value {
+fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, status: &Status, overrides: &[Override]) -> Value {
     let (status, message) = match status {
         Status::Completed => ("completed", ""),
         Status::Stopped(m) => ("stopped", m.as_str()),
@@ -519,6 +528,7 @@ fn summary_json(scene: &Scene, sim: &Simulation, wall: f64, rate: f64, status: &
     let p = sim.params();
     Value::Obj(vec![
         ("scene".into(), Value::Str(scene.name.clone())),
+        ("overrides".into(), Value::Arr(overrides.iter().map(|o| Value::Str(o.to_string())).collect())),
         ("status".into(), Value::Str(status.into())),
         ("message".into(), Value::Str(message.into())),
         ("particles".into(), Value::Int(c.total() as u64)),

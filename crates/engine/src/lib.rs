@@ -22,6 +22,7 @@ pub mod diagnostics;
 pub mod kernel;
 pub mod neighbours;
 pub mod operators;
+pub mod overrides;
 pub mod params;
 pub mod probes;
 pub mod scene;

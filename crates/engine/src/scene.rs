@@ -524,11 +524,42 @@ impl Scene {
 
     /// Reads, parses and validates a scene file; errors name the file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        Scene::load_with(path, &[]).map(|(scene, _)| scene)
+    }
+
+    /// Reads a scene file, applies `overrides` to its text in order ([`crate::overrides`]),
+    /// parses and validates the result; returns the scene and the text it was parsed from (what
+    /// a checkpoint stores). Errors name the file, and the override when the file alone is
+    /// valid and the overridden text is not.
+    pub fn load_with(path: &Path, overrides: &[crate::overrides::Override]) -> Result<(Scene, String), SceneError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError { place: shown.clone(), message: format!("cannot read scene file: {e}") })?;
+        let mut text =
+            std::fs::read_to_string(path).map_err(|e| SceneError { place: shown.clone(), message: format!("cannot read scene file: {e}") })?;
         let scene = Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}:{}", e.place), ..e })?;
-        scene.validate().map_err(|e| SceneError { place: format!("{shown}: {}", e.place), ..e })?;
-        Ok(scene)
+        if overrides.is_empty() {
+            scene.validate().map_err(|e| SceneError { place: format!("{shown}: {}", e.place), ..e })?;
+            return Ok((scene, text));
+        }
+        for o in overrides {
+            text = crate::overrides::apply(&text, o).map_err(|message| SceneError { place: shown.clone(), message })?;
+            // Parsed after each, so that a failure names the override that caused it.
+            Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}: --set {o}"), message: e.message })?;
+        }
+        let scene = Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}: --set"), message: e.message })?;
+        let named = |place: &str| {
+            overrides
+                .iter()
+                .rev()
+                .find(|o| place == o.path || place.starts_with(&format!("{}.", o.path)) || place.starts_with(&format!("{}[", o.path)))
+        };
+        scene.validate().map_err(|e| match named(&e.place) {
+            Some(o) => SceneError { place: format!("{shown}: --set {o}: {}", e.place), ..e },
+            None => SceneError {
+                place: format!("{shown} with --set {}: {}", overrides.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(" "), e.place),
+                ..e
+            },
+        })?;
+        Ok((scene, text))
     }
 
     /// An upper estimate of the particles the scene builds, without building them: the fluid
