@@ -46,9 +46,11 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Builds the particles of a validated `scene` and evaluates the initial state.
-    /// `threads` is the size of the rayon pool that runs the pair loops (0: all cores).
+    /// Validates `scene`, builds its particles and evaluates the initial state. `threads` is
+    /// the size of the rayon pool that runs the pair loops (0: all cores). A scene that does not
+    /// pass [`Scene::validate`] is an error (the message names the field), not a panic.
     pub fn new(scene: &Scene, threads: usize) -> Result<Self, String> {
+        scene.validate().map_err(|e| format!("invalid scene: {e}"))?;
         let particles = build::fixed_particles(scene);
         let bodies = build::body_particles(scene);
         // Counted from what is spawned, without building the particles a second time.
@@ -215,5 +217,22 @@ impl Simulation {
     /// The step schedule, to add a system to a [`MpsStep`] stage.
     pub fn schedule_mut(&mut self) -> &mut Schedule {
         &mut self.step
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_invalid_scene_is_an_error_not_a_panic() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/still_water.ron")).unwrap();
+        let mut scene = Scene::from_ron(&text).unwrap();
+        assert!(Simulation::new(&scene, 1).is_ok());
+        for bad in [-1.0, 0.0, f64::NAN] {
+            scene.numerics.spacing_m = bad;
+            let e = Simulation::new(&scene, 1).err().expect("an invalid scene was accepted");
+            assert!(e.contains("numerics.spacing_m"), "{e}");
+        }
     }
 }
