@@ -508,3 +508,28 @@ fn set_overrides_a_scene_value_and_bad_overrides_are_one_error_line() {
     assert!(!dir.join("bad").exists(), "a refused run wrote its folder");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_scene_names_a_plugin_compiled_into_mrmps() {
+    // `check` lists the plugins a scene uses with their parameters; `run` runs it; a plugin the
+    // program does not have, or bad parameters, are one error line before anything is written.
+    let plugin = |params: &str| format!("plugins=[(name: \"horizontal_acceleration\", params: {params})]");
+    let good = plugin("(a_m_s2: 1.962, ramp_s: 0.5)");
+    let o = mrmps(&["check", "scenes/still_water.ron", "--set", &good]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(text.contains("plugin horizontal_acceleration: fluid accelerated by 1.962 m/s^2 along +x, ramped in over 0.5 s"), "{text}");
+    let dir = temp_dir("plugin");
+    let o = mrmps(&["run", "scenes/still_water.ron", "--set", &good, "--until", "0.01", "--out", dir.join("out").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (set, says) in [
+        ("plugins=[(name: \"nope\")]".to_string(), &["plugins[0]: unknown plugin \"nope\" (known: horizontal_acceleration)"][..]),
+        (plugin("(a: 1.0)"), &["plugins[0]", "Unexpected field named `a`"][..]),
+        (plugin("(a_m_s2: 1.0, ramp_s: -1.0)"), &["plugins[0]", "ramp_s must be a time >= 0 s"][..]),
+    ] {
+        rejected(&mrmps(&["check", "scenes/still_water.ron", "--set", &set]), 2, says);
+        rejected(&mrmps(&["run", "scenes/still_water.ron", "--set", &set, "--out", dir.join("bad").to_str().unwrap()]), 2, says);
+    }
+    assert!(!dir.join("bad").exists(), "a refused run wrote its folder");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -15,6 +15,9 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The plugins a scene run by `mrmps` may name (`plugins: [(name: ..., params: ...)]`).
+pub static PLUGINS: [&(dyn mrmps_engine::plugin::Plugin + 'static); 1] = mrmps_example_plugins::ALL;
+
 /// The scene of `path` with `overrides`, and its text.
 fn load(path: &Path, overrides: &[Override]) -> Result<(Scene, String), Failure> {
     Scene::load_with(path, overrides).map_err(|e| Failure::input(e.to_string()))
@@ -31,9 +34,13 @@ pub fn check(path: &Path, overrides: &[Override], memory: &MemoryGuard) -> Resul
     let particles = build::particles(&scene);
     let counts = RoleCounts::of(&particles);
     let p = MpsParams::from_scene(&scene);
+    let plugins = mrmps_engine::plugin::describe_all(&PLUGINS, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     println!("{}: scene {:?} is valid", path.display(), scene.name);
     for o in overrides {
         println!("override: {o}");
+    }
+    for line in plugins {
+        println!("plugin {line}");
     }
     println!("{}", counts_line(&counts));
     if p.levels > 1 {
@@ -260,10 +267,12 @@ fn check_memory(scene: &Scene, guard: &MemoryGuard) -> Result<(), Failure> {
 /// `mrmps run SCENE --out DIR [options]`.
 pub fn run(path: &Path, overrides: &[Override], out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let (scene, text) = load(path, overrides)?;
+    // The plugins and their parameters are input: checked before anything is written.
+    mrmps_engine::plugin::describe_all(&PLUGINS, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     check_memory(&scene, &opt.memory)?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;
-    let sim = Simulation::new(&scene, threads).map_err(Failure::run)?;
+    let sim = Simulation::with_plugins(&scene, threads, &PLUGINS).map_err(Failure::run)?;
     let opt = RunOptions { overrides: overrides.to_vec(), ..opt.clone() };
     drive(&scene, &text, sim, out, &opt)
 }
@@ -273,7 +282,8 @@ pub fn run(path: &Path, overrides: &[Override], out: &Path, opt: &RunOptions) ->
 pub fn resume(checkpoint: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
     let threads = check_options(opt)?;
     let bytes = fs::read(checkpoint).map_err(|e| Failure::input(format!("{}: cannot read checkpoint: {e}", checkpoint.display())))?;
-    let (scene, text, sim) = Simulation::resume(&bytes, threads).map_err(|e| Failure::input(format!("{}: {e}", checkpoint.display())))?;
+    let (scene, text, sim) =
+        Simulation::resume_with_plugins(&bytes, threads, &PLUGINS).map_err(|e| Failure::input(format!("{}: {e}", checkpoint.display())))?;
     prepare_out(out, opt.force)?;
     drive(&scene, &text, sim, out, opt)
 }
@@ -480,7 +490,8 @@ const SNAPSHOT_STEPS: u64 = 200;
 fn last_good_step(failed: &mut Simulation, snapshot: &[u8], good: u64, out: &Path, n0: f64) -> Result<Simulation, Failure> {
     write_atomic(&out.join("failed_step_particles.csv"), particles_csv(&failed.particle_rows(), n0))
         .map_err(|e| Failure::run(format!("cannot write failed_step_particles.csv: {e}")))?;
-    Simulation::replay(snapshot, failed.threads(), good).map_err(|e| Failure::run(format!("cannot rebuild the last good step {good}: {e}")))
+    Simulation::replay_with_plugins(snapshot, failed.threads(), good, &PLUGINS)
+        .map_err(|e| Failure::run(format!("cannot rebuild the last good step {good}: {e}")))
 }
 
 /// The particles as CSV: `id,x_m,y_m,u_m_s,v_m_s,p_pa,n_over_n0,free_surface,level,role`, in

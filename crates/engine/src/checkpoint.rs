@@ -130,6 +130,13 @@ impl Simulation {
     /// with a one-line reason on a file that is not a checkpoint, is damaged (its checksum does
     /// not match), is truncated, or does not match its scene.
     pub fn resume(bytes: &[u8], threads: usize) -> Result<(Scene, String, Simulation), String> {
+        Simulation::resume_with_plugins(bytes, threads, &[])
+    }
+
+    /// [`Simulation::resume`] for a scene that uses plugins: `registry` the plugins the program
+    /// has (the scene's `plugins` block names those to apply, as [`Simulation::with_plugins`]
+    /// does), so that the resumed run has the same systems as the one checkpointed.
+    pub fn resume_with_plugins(bytes: &[u8], threads: usize, registry: &[&dyn crate::plugin::Plugin]) -> Result<(Scene, String, Simulation), String> {
         let mut r = Reader { bytes, at: 0 };
         if r.take(8).ok() != Some(MAGIC.as_slice()) {
             return Err("not an mrmps checkpoint".into());
@@ -165,7 +172,7 @@ impl Simulation {
             next_profile.push(r.u64()? as usize);
         }
         let n = r.u64()? as usize;
-        let mut sim = Simulation::new(&scene, threads)?;
+        let mut sim = Simulation::with_plugins(&scene, threads, registry)?;
         if n != sim.counts().total() || channels != sim.probes().channels.len() {
             return Err(format!(
                 "checkpoint holds {n} particles and {channels} probes, its scene builds {} and {}",
@@ -224,7 +231,12 @@ impl Simulation {
     /// save the last good step of a run that stopped, from a snapshot kept in memory. The probe
     /// samples of the replayed steps are dropped: the run had taken them already.
     pub fn replay(bytes: &[u8], threads: usize, step: u64) -> Result<Simulation, String> {
-        let (_, _, mut sim) = Simulation::resume(bytes, threads)?;
+        Simulation::replay_with_plugins(bytes, threads, step, &[])
+    }
+
+    /// [`Simulation::replay`] with the plugins of `registry` that the snapshot's scene names.
+    pub fn replay_with_plugins(bytes: &[u8], threads: usize, step: u64, registry: &[&dyn crate::plugin::Plugin]) -> Result<Simulation, String> {
+        let (_, _, mut sim) = Simulation::resume_with_plugins(bytes, threads, registry)?;
         if sim.steps() > step {
             return Err(format!("the snapshot is at step {}, after step {step}", sim.steps()));
         }

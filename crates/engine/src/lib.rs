@@ -24,6 +24,7 @@ pub mod neighbours;
 pub mod operators;
 pub mod overrides;
 pub mod params;
+pub mod plugin;
 pub mod probes;
 pub mod scene;
 pub mod schedule;

@@ -36,6 +36,24 @@ pub struct Scene {
     /// rigid-motion system is scheduled).
     #[serde(default)]
     pub bodies: Vec<Body>,
+    /// Plugins the scene uses, each with its parameters ([`crate::plugin`]; default none).
+    #[serde(default)]
+    pub plugins: Vec<PluginUse>,
+}
+
+/// A plugin a scene uses: `(name: "horizontal_acceleration", params: (a_m_s2: 1.0))`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PluginUse {
+    /// The plugin's name ([`crate::plugin::Plugin::name`]).
+    pub name: String,
+    /// Its parameters, RON read by the plugin (default `()`).
+    #[serde(default = "no_params")]
+    pub params: ron::Value,
+}
+
+fn no_params() -> ron::Value {
+    ron::Value::Unit
 }
 
 /// The largest Courant number a scene may ask for (`dt = Cr l0 / c`). Measured 2026-12-14 on

@@ -50,7 +50,20 @@ impl Simulation {
     /// the size of the rayon pool that runs the pair loops (0: all cores). A scene that does not
     /// pass [`Scene::validate`] is an error (the message names the field), not a panic.
     pub fn new(scene: &Scene, threads: usize) -> Result<Self, String> {
+        Self::with_plugins(scene, threads, &[])
+    }
+
+    /// [`Simulation::new`] with the plugins of `registry` that the scene's `plugins` block
+    /// names, each built with its parameters after the engine's systems ([`crate::plugin`]).
+    /// A scene that names a plugin `registry` does not have is an error listing the known ones.
+    pub fn with_plugins(scene: &Scene, threads: usize, registry: &[&dyn crate::plugin::Plugin]) -> Result<Self, String> {
         scene.validate().map_err(|e| format!("invalid scene: {e}"))?;
+        let plugins = scene
+            .plugins
+            .iter()
+            .enumerate()
+            .map(|(k, used)| crate::plugin::find(registry, used).map(|p| (p, used)).map_err(|e| format!("plugins[{k}]: {e}")))
+            .collect::<Result<Vec<_>, String>>()?;
         let particles = build::fixed_particles(scene);
         let bodies = build::body_particles(scene);
         // Counted from what is spawned, without building the particles a second time.
@@ -99,6 +112,10 @@ impl Simulation {
         let mut init = initial_schedule(features);
         pool.install(|| init.run(&mut world));
         let mut step = step_schedule(features);
+        for (plugin, used) in plugins {
+            let mut ctx = crate::plugin::PluginContext { world: &mut world, step: &mut step, scene };
+            plugin.build(&used.params, &mut ctx).map_err(|e| format!("plugin {:?}: {e}", plugin.name()))?;
+        }
         // Built now, so that a schedule with ambiguous system order is an error here.
         step.initialize(&mut world).map_err(|e| format!("the step schedule: {}", e.to_string(step.graph(), &world)))?;
         Ok(Self { world, step, pool, counts })

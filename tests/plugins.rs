@@ -1,0 +1,99 @@
+//! Issue 15: a plugin written outside the engine (`crates/example-plugins`), named by a scene,
+//! changes the physics as it says, and a checkpointed run that uses it resumes bit for bit.
+//!
+//! The plugin accelerates the fluid uniformly along +x by `a` on top of gravity `g`. In the
+//! steady state the water is at rest in the tank, so its free surface is normal to the
+//! effective gravity `(a, -g)`: a plane of slope `a / g` (hydrostatics in a uniformly
+//! accelerated frame). Bound 5 %: the issue's; the measurement is the mean free-surface height
+//! at the still-water scene's gauges x = 0.1 and 0.3 m over 1.5-2.5 s (about two periods of the
+//! tank's first sloshing mode, 0.57 s, after the force has ramped in over 0.5 s).
+
+use mrmps_engine::Simulation;
+use mrmps_engine::overrides::{Override, apply};
+use mrmps_engine::scene::Scene;
+use mrmps_example_plugins::ALL;
+
+mod common;
+
+const A: f64 = 1.962;
+
+/// The still-water scene with the plugin, and its text.
+fn scene() -> (Scene, String) {
+    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
+    let set = Override { path: "plugins".into(), value: format!("[(name: \"horizontal_acceleration\", params: (a_m_s2: {A}, ramp_s: 0.5))]") };
+    let text = apply(&text, &set).unwrap();
+    let scene = Scene::from_ron(&text).unwrap();
+    scene.validate().unwrap();
+    (scene, text)
+}
+
+#[test]
+fn horizontal_acceleration_tilts_the_free_surface_to_a_over_g() {
+    let (scene, _) = scene();
+    let mut sim = Simulation::with_plugins(&scene, 2, &ALL).unwrap();
+    let g = 9.81;
+    let gauge = |sim: &Simulation, name: &str| sim.probes().channels.iter().position(|c| c.probe.name() == name).unwrap();
+    let (left, right) = (gauge(&sim, "gauge_x0.1"), gauge(&sim, "gauge_x0.3"));
+    let (mut sum, mut count) = ([0.0; 2], [0usize; 2]);
+    while sim.time() < 2.5 {
+        sim.step().unwrap();
+        for (k, t, eta) in sim.drain_probe_samples() {
+            if t >= 1.5 {
+                for (side, probe) in [left, right].into_iter().enumerate() {
+                    if k == probe {
+                        sum[side] += eta;
+                        count[side] += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(count[0] > 50 && count[1] > 50, "{count:?}");
+    let (eta_left, eta_right) = (sum[0] / count[0] as f64, sum[1] / count[1] as f64);
+    let slope = (eta_right - eta_left) / 0.2;
+    let want = A / g;
+    println!(
+        "surface at x = 0.1 m {eta_left:+.4} m, at 0.3 m {eta_right:+.4} m: slope {slope:.4}, a/g = {want:.4} ({:+.1} %)",
+        100.0 * (slope / want - 1.0)
+    );
+    assert!((slope / want - 1.0).abs() < 0.05, "slope {slope} against a/g = {want}");
+}
+
+#[test]
+fn a_run_with_a_plugin_resumes_bit_for_bit() {
+    let (scene, text) = scene();
+    let (stop, end) = (1500, 2500);
+    let mut straight = Simulation::with_plugins(&scene, 2, &ALL).unwrap();
+    let mut checkpoint = Vec::new();
+    while straight.steps() < end {
+        if straight.steps() == stop {
+            checkpoint = straight.checkpoint(&text);
+        }
+        straight.step().unwrap();
+    }
+    // The checkpoint's scene names the plugin: without it the run cannot resume...
+    let e = Simulation::resume(&checkpoint, 2).err().expect("resumed without the plugin");
+    assert!(e.contains("unknown plugin \"horizontal_acceleration\""), "{e}");
+    // ...and with it, it is the run that was checkpointed (the plugin acts from t = 0 on, so
+    // the states differ from a run without it).
+    let (_, _, mut resumed) = Simulation::resume_with_plugins(&checkpoint, 2, &ALL).unwrap();
+    while resumed.steps() < end {
+        resumed.step().unwrap();
+    }
+    let bits = |sim: &mut Simulation| {
+        sim.particle_rows()
+            .iter()
+            .flat_map(|r| [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure, r.number_density])
+            .map(f64::to_bits)
+            .collect::<Vec<_>>()
+    };
+    assert!(bits(&mut straight) == bits(&mut resumed), "the resumed run differs from the straight one");
+    let mut plain = Simulation::new(&Scene { plugins: Vec::new(), ..scene.clone() }, 2).unwrap();
+    while plain.steps() < end {
+        plain.step().unwrap();
+    }
+    let (a, b) = (straight.particle_rows(), plain.particle_rows());
+    let mean_u = |rows: &[mrmps_engine::sim::ParticleRow]| rows.iter().map(|r| r.velocity.x).sum::<f64>() / rows.len() as f64;
+    println!("mean u after {end} steps: {:.3e} m/s with the plugin, {:.3e} without", mean_u(&a), mean_u(&b));
+    assert!(bits(&mut straight) != bits(&mut plain));
+}
