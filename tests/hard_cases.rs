@@ -8,7 +8,7 @@
 //! tank at the end, no fluid particle in any step is faster than
 //! `HARD_MAX_MACH` times the sound speed or compressed beyond `HARD_MAX_N_RATIO` (where those come
 //! from is said at the constants). The `check` limits on sound speed and Courant number are
-//! unit-tested in `scene.rs`.
+//! unit-tested in `scene/`.
 
 mod common;
 

@@ -20,7 +20,7 @@
 //! `validation::HARD_MAX_MACH` times the sound speed or compressed beyond
 //! `validation::HARD_MAX_N_RATIO`; the line gives those figures and the highest the water got.
 //!
-//! A sound speed too low for stability is rejected by `check` (unit tests in `scene.rs`); it is
+//! A sound speed too low for stability is rejected by `check` (unit tests in `scene/`); it is
 //! not a run. `--only TEXT` runs the cases whose name
 //! contains TEXT.
 

@@ -1,4 +1,4 @@
-//! Stage 8: the clock, the next time step, the run's health numbers and its guards.
+//! Stage 9 (`MpsStep::Diagnostics`): the clock, the next time step, the run's health numbers and its guards.
 
 use crate::components::Role;
 use crate::neighbours::ParticleTable;

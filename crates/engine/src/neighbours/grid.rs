@@ -1,0 +1,264 @@
+//! The uniform cell grids, one per resolution level, over the cell-sorted table: cell ranges,
+//! the scans around a cell, and the per-level summed-area table of particles per cell.
+
+use super::*;
+
+/// Cells scanned on each side of a particle's own cell, for pairs of its own level.
+pub const REACH: u32 = 2;
+
+/// The grid of one resolution level: cells of `re_level (1 + SKIN) / REACH` on a lattice over
+/// the whole domain, of which only a window (the cells of the level's particles' bounding
+/// box, refitted at every binning) is numbered, from `first` in the global cell numbering.
+/// The window keeps the bookkeeping per step proportional to where the level's particles
+/// are, not to the domain (issue 13: an extended tank's fine level covers a tenth of it).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct GridLevel {
+    /// Lower-left corner of the domain lattice's cell (0, 0), m.
+    pub origin: DVec2,
+    /// Cell width, m.
+    pub cell: f64,
+    /// Cells of the window along x.
+    pub nx: u32,
+    /// Cells of the window along y.
+    pub ny: u32,
+    /// Global number of the window's cell (0, 0).
+    pub first: u32,
+    /// Domain lattice cells along x and y.
+    pub full: (u32, u32),
+    /// Domain lattice coordinates of the window's cell (0, 0).
+    pub offset: (u32, u32),
+}
+
+impl GridLevel {
+    /// Coordinates of `p` on the domain lattice, clamped to it (particles outside the domain
+    /// still bin; the health check stops the run for them).
+    #[inline]
+    fn lattice_coords(&self, p: DVec2) -> (u32, u32) {
+        let q = (p - self.origin) / self.cell;
+        ((q.x.max(0.0) as u32).min(self.full.0 - 1), (q.y.max(0.0) as u32).min(self.full.1 - 1))
+    }
+
+    /// Window cell coordinates of `p`, clamped to the window. Every slot of the level lies in
+    /// it; a point outside it is given the nearest window cell, and a scan of the cells
+    /// around that covers every window cell of the scan around its own (those outside the
+    /// window are empty).
+    #[inline]
+    pub fn coords(&self, p: DVec2) -> (u32, u32) {
+        let (cx, cy) = self.lattice_coords(p);
+        (cx.saturating_sub(self.offset.0).min(self.nx - 1), cy.saturating_sub(self.offset.1).min(self.ny - 1))
+    }
+}
+
+/// One uniform grid per resolution level over the domain (a single-resolution scene has one).
+/// Slots are sorted by level, then by cell: `cell_start[c]..cell_start[c + 1]` are the slots of
+/// global cell `c`, and each level's slots are contiguous.
+#[derive(Resource, Debug, Default)]
+pub struct CellGrid {
+    /// The grids, finest first.
+    pub levels: Vec<GridLevel>,
+    /// Prefix sums of the slots per global cell.
+    pub cell_start: Vec<u32>,
+    /// How many times the grid was built (for reports).
+    pub builds: u64,
+    /// Multi-resolution scenes: per level, the summed-area table of its
+    /// slots per cell (`(nx + 1) x (ny + 1)`, entry `(x, y)` the slots in cells `[0, x) x
+    /// [0, y)`), so that whether any slot of a finer level lies in a block of cells is four
+    /// look-ups ([`CellGrid::any_in_block`]). Empty otherwise.
+    pub counts: Vec<Vec<u32>>,
+}
+
+impl CellGrid {
+    /// Grids covering `domain` (plus one cell of margin), one per kernel radius in
+    /// `re_per_level` (finest first).
+    pub fn for_domain(domain: &Domain, re_per_level: &[f64]) -> Self {
+        let mut levels = Vec::new();
+        let mut first = 0;
+        for re in re_per_level {
+            let cell = re * (1.0 + SKIN) / REACH as f64;
+            let origin = domain.min - DVec2::splat(cell);
+            let size = domain.max - domain.min + DVec2::splat(2.0 * cell);
+            let nx = ((size.x / cell).ceil() as u32).max(1);
+            let ny = ((size.y / cell).ceil() as u32).max(1);
+            levels.push(GridLevel { origin, cell, nx, ny, first, full: (nx, ny), offset: (0, 0) });
+            first += nx * ny;
+        }
+        Self { levels, cell_start: vec![0; first as usize + 1], builds: 0, counts: Vec::new() }
+    }
+
+    /// Fits every level's window to the cells of its slots' positions (`level[k]`, `pos[k]`)
+    /// and renumbers the cells. Cells keep their order (level, then row, then column), so the
+    /// slots sort exactly as on the whole domain's grid.
+    pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2]) {
+        let n = self.levels.len();
+        let mut lo = vec![(u32::MAX, u32::MAX); n];
+        let mut hi = vec![(0u32, 0u32); n];
+        for (l, p) in level.iter().zip(pos) {
+            let l = *l as usize;
+            let (cx, cy) = self.levels[l].lattice_coords(*p);
+            lo[l] = (lo[l].0.min(cx), lo[l].1.min(cy));
+            hi[l] = (hi[l].0.max(cx), hi[l].1.max(cy));
+        }
+        let mut first = 0;
+        for (l, g) in self.levels.iter_mut().enumerate() {
+            if lo[l].0 == u32::MAX {
+                // No slot on this level: one empty cell.
+                (g.offset, g.nx, g.ny) = ((0, 0), 1, 1);
+            } else {
+                (g.offset, g.nx, g.ny) = (lo[l], hi[l].0 - lo[l].0 + 1, hi[l].1 - lo[l].1 + 1);
+            }
+            g.first = first;
+            first += g.nx * g.ny;
+        }
+        self.cell_start.resize(first as usize + 1, 0);
+    }
+
+    /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).
+    pub(super) fn build_counts(&mut self) {
+        self.counts.resize_with(self.levels.len(), Vec::new);
+        for (l, sat) in self.counts.iter_mut().enumerate() {
+            let g = self.levels[l];
+            let (nx, ny) = (g.nx as usize, g.ny as usize);
+            sat.clear();
+            sat.resize((nx + 1) * (ny + 1), 0);
+            for y in 0..ny {
+                let row = g.first as usize + y * nx;
+                let mut run = 0;
+                for x in 0..nx {
+                    run += self.cell_start[row + x + 1] - self.cell_start[row + x];
+                    sat[(y + 1) * (nx + 1) + x + 1] = sat[y * (nx + 1) + x + 1] + run;
+                }
+            }
+        }
+    }
+
+    /// Whether any slot of `level` is binned in the cells within `reach`
+    /// cells of the level's cell that holds `p`: the block that [`CellGrid::nearest_on_level`]
+    /// scans.
+    #[inline]
+    pub fn any_in_block(&self, level: usize, p: DVec2, reach: u32) -> bool {
+        let g = &self.levels[level];
+        // The block around `p`'s own cell, in window coordinates; none of it in the window
+        // (a point far from the level's particles): nothing there.
+        let (cx, cy) = g.lattice_coords(p);
+        let (cx, cy) = (cx as i64 - g.offset.0 as i64, cy as i64 - g.offset.1 as i64);
+        let r = reach as i64;
+        let (x0, x1) = ((cx - r).max(0), (cx + r).min(g.nx as i64 - 1));
+        let (y0, y1) = ((cy - r).max(0), (cy + r).min(g.ny as i64 - 1));
+        if x0 > x1 || y0 > y1 {
+            return false;
+        }
+        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize + 1, y0 as usize, y1 as usize + 1);
+        let w = g.nx as usize + 1;
+        let s = &self.counts[level];
+        s[y1 * w + x1] + s[y0 * w + x0] != s[y0 * w + x1] + s[y1 * w + x0]
+    }
+
+    /// Total number of cells over all levels.
+    pub fn cells(&self) -> usize {
+        self.cell_start.len() - 1
+    }
+
+    /// Global cell of `p` in the grid of `level`.
+    #[inline]
+    pub fn index_in(&self, level: usize, p: DVec2) -> u32 {
+        let g = &self.levels[level];
+        let (cx, cy) = g.coords(p);
+        g.first + cy * g.nx + cx
+    }
+
+    /// Global cell of `p` on the finest level.
+    #[inline]
+    pub fn index(&self, p: DVec2) -> u32 {
+        self.index_in(0, p)
+    }
+
+    /// Calls `f(slot)` for every slot binned in the cells within [`REACH`] cells of global cell
+    /// `c` on `c`'s own level, row by row (each row's cells are contiguous slots).
+    #[inline]
+    pub fn for_each_around(&self, c: u32, f: impl FnMut(usize)) {
+        let level = self.levels.iter().rposition(|g| g.first <= c).unwrap_or(0);
+        let g = &self.levels[level];
+        let local = c - g.first;
+        self.scan(level, local % g.nx, local / g.nx, REACH, f);
+    }
+
+    /// Calls `f(slot)` for every slot binned on `level` within `reach` cells of the level's
+    /// cell that holds `p`.
+    #[inline]
+    pub fn for_each_on_level_near(&self, level: usize, p: DVec2, reach: u32, f: impl FnMut(usize)) {
+        let (cx, cy) = self.levels[level].coords(p);
+        self.scan(level, cx, cy, reach, f);
+    }
+
+    #[inline]
+    fn scan(&self, level: usize, cx: u32, cy: u32, reach: u32, mut f: impl FnMut(usize)) {
+        let g = &self.levels[level];
+        let x0 = cx.saturating_sub(reach);
+        let x1 = (cx + reach).min(g.nx - 1);
+        for y in cy.saturating_sub(reach)..=(cy + reach).min(g.ny - 1) {
+            let row = g.first + y * g.nx;
+            let start = self.cell_start[(row + x0) as usize] as usize;
+            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
+            for s in start..end {
+                f(s);
+            }
+        }
+    }
+
+    /// Squared distance from `x` to the nearest slot of `level` (current positions `pos`)
+    /// among the cells within `reach` cells of `binned`, `x`'s binned position: the same
+    /// answer as scanning them all, found faster by taking the rows nearest first and leaving
+    /// out rows that cannot hold anything nearer than the best so far (every slot is within
+    /// `slack` of where it was binned). Stops as soon as the best is under `enough2`.
+    /// Infinity if there is none.
+    #[allow(clippy::too_many_arguments, reason = "one call site, each argument a distinct quantity")]
+    pub fn nearest_on_level(&self, level: usize, pos: &[DVec2], x: DVec2, binned: DVec2, reach: u32, slack: f64, enough2: f64) -> f64 {
+        let g = &self.levels[level];
+        let (cx, cy) = g.coords(binned);
+        let x0 = cx.saturating_sub(reach);
+        let x1 = (cx + reach).min(g.nx - 1);
+        let mut best = f64::INFINITY;
+        for k in 0..=2 * reach {
+            // 0, -1, +1, -2, +2, ...
+            let dy = if k % 2 == 1 { -(k.div_ceil(2) as i64) } else { (k / 2) as i64 };
+            let y = cy as i64 + dy;
+            if y < 0 || y >= g.ny as i64 || dy.unsigned_abs() > reach as u64 {
+                continue;
+            }
+            let gap = (dy.unsigned_abs() as f64 - 1.0).max(0.0) * g.cell - slack;
+            if gap > 0.0 && gap * gap >= best {
+                // Rows come in order of |dy|: the rest are farther still.
+                if k % 2 == 0 {
+                    break;
+                }
+                continue;
+            }
+            let row = g.first + y as u32 * g.nx;
+            let start = self.cell_start[(row + x0) as usize] as usize;
+            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
+            for p in &pos[start..end] {
+                best = best.min((*p - x).length_squared());
+            }
+            if best < enough2 {
+                break;
+            }
+        }
+        best
+    }
+
+    /// Calls `f(slot, distance)` for every slot of any level whose current position is within
+    /// `radius` of `point`, given the table binned on this grid; `radius` must not exceed the
+    /// finest level's `REACH * cell` less the skin (the finest kernel radius is always fine).
+    pub fn for_each_near(&self, table: &ParticleTable, point: DVec2, radius: f64, mut f: impl FnMut(usize, f64)) {
+        let r2 = radius * radius;
+        for level in 0..self.levels.len() {
+            let reach = ((radius * (1.0 + SKIN)) / self.levels[level].cell).ceil() as u32;
+            self.for_each_on_level_near(level, point, reach.max(1), |s| {
+                let d2 = (table.pos[s] - point).length_squared();
+                if d2 < r2 {
+                    f(s, d2.sqrt());
+                }
+            });
+        }
+    }
+}

@@ -1,0 +1,226 @@
+//! Neighbour search: a dense, cell-sorted copy of the particles and a uniform cell grid.
+//!
+//! Stage 1 of the step ([`bin_particles`]) copies every particle's state from its components
+//! into [`ParticleTable`], sorted by grid cell (a counting sort, O(N)), so that the pair loops
+//! read contiguous memory and neighbours of a particle are near it in the arrays. The grid's
+//! cells are `re (1 + SKIN) / 2` wide and a particle's neighbours are looked for in the 5 x 5
+//! cells around its own (31 % fewer candidates than 3 x 3 cells of the full radius). Every pair
+//! loop checks distances with the particles' current positions, so a pair closer than `re` is
+//! found as long as no particle moved more than `SKIN re / 2` since binning. [`guard_skin`] checks that after
+//! the prediction moves the particles and bins again if it was exceeded (with the Courant and
+//! Mach limits of the paper's cases a step moves a particle by ~0.025 re, so it never is).
+//!
+//! Stage 3 ([`crate::systems::number_density`]) fills [`PairList`], the neighbours within
+//! `re` of every non-ghost particle with their weights, which the later terms of the same step
+//! reuse (positions do not change between number density and pressure gradient).
+//!
+//! Files: this one is the binning (one stable counting sort, used by [`bin_particles`] and by
+//! the re-sort of [`guard_skin`]); `table.rs` the [`ParticleTable`]; `grid.rs` the
+//! [`CellGrid`] and its scans; `pairs.rs` the [`PairList`].
+
+use crate::components::{Level, Position, Role, Velocity};
+use crate::params::{Domain, MpsParams};
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+
+mod grid;
+mod pairs;
+mod table;
+
+pub use grid::*;
+pub use pairs::*;
+pub use table::*;
+
+/// Extra cell width beyond `re`, as a fraction of `re`.
+pub const SKIN: f64 = 0.1;
+
+/// Particles per block of the parallel pair loops.
+pub const BLOCK: usize = 256;
+
+/// The one counting sort of the binning, stable: from the cell `keys[k]` of each entry (of
+/// `cells` cells) fills `cell_start` (the first sorted position of each cell, and the total at
+/// the end) and `sorted_at[k]`, entry `k`'s sorted position. Entries keep their relative order
+/// within a cell, so the result depends only on the keys and their order (deterministic
+/// whatever the thread count).
+fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>) {
+    cell_start.clear();
+    cell_start.resize(cells + 1, 0);
+    for &k in keys {
+        cell_start[k as usize + 1] += 1;
+    }
+    for c in 0..cells {
+        cell_start[c + 1] += cell_start[c];
+    }
+    let mut next: Vec<u32> = cell_start[..cells].to_vec();
+    sorted_at.clear();
+    sorted_at.extend(keys.iter().map(|&k| {
+        let at = next[k as usize];
+        next[k as usize] += 1;
+        at
+    }));
+}
+
+/// Sorts `table` in place by the grid cell of each slot's current position and rebuilds the
+/// grid's cell ranges. `sorted_at` is scratch space.
+fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, sorted_at: &mut Vec<u32>) {
+    let n = table.len();
+    grid.fit(&table.level, &table.pos);
+    for slot in 0..n {
+        table.cell[slot] = grid.index_in(table.level[slot] as usize, table.pos[slot]);
+    }
+    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, sorted_at);
+    // `order[new] = old`, to gather each array in the new order.
+    let mut order = vec![0u32; n];
+    for (old, &new) in sorted_at.iter().enumerate() {
+        order[new as usize] = old as u32;
+    }
+    permute(&mut table.entity, &order);
+    permute(&mut table.role, &order);
+    permute(&mut table.level, &order);
+    permute(&mut table.pos, &order);
+    permute(&mut table.vel, &order);
+    permute(&mut table.cell, &order);
+    for s in table.slot_of_query.iter_mut() {
+        *s = sorted_at[*s as usize];
+    }
+    table.binned_at.clone_from(&table.pos);
+    grid.builds += 1;
+    if grid.levels.len() > 1 {
+        grid.build_counts();
+    }
+}
+
+fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    let sorted: Vec<T> = order.iter().map(|&k| v[k as usize]).collect();
+    *v = sorted;
+}
+
+/// Scratch buffers of the binning (component-query order).
+#[derive(Resource, Default)]
+pub struct SortScratch {
+    /// Sorted position of each entry (`counting_sort`).
+    order: Vec<u32>,
+    key: Vec<u32>,
+    entity: Vec<Entity>,
+    role: Vec<Role>,
+    level: Vec<u8>,
+    pos: Vec<DVec2>,
+    vel: Vec<DVec2>,
+}
+
+/// Stage 1, neighbour search: copies the particles into [`ParticleTable`] in cell order
+/// (a stable counting sort: slots depend only on positions and spawn order, whatever the
+/// thread count).
+pub fn bin_particles(
+    particles: Query<(Entity, &Position, &Velocity, &Role, &Level)>,
+    mut table: ResMut<ParticleTable>,
+    mut grid: ResMut<CellGrid>,
+    mut scratch: ResMut<SortScratch>,
+) {
+    // Deref the resources once: every `ResMut` deref marks it changed, which in these loops
+    // cost as much as the loops themselves.
+    let s = &mut *scratch;
+    let grid = &mut *grid;
+    s.entity.clear();
+    s.role.clear();
+    s.level.clear();
+    s.pos.clear();
+    s.vel.clear();
+    s.key.clear();
+    for (e, p, v, r, l) in &particles {
+        s.entity.push(e);
+        s.role.push(*r);
+        s.level.push(l.0);
+        s.pos.push(p.0);
+        s.vel.push(v.0);
+    }
+    grid.fit(&s.level, &s.pos);
+    for (l, p) in s.level.iter().zip(&s.pos) {
+        s.key.push(grid.index_in(*l as usize, *p));
+    }
+    let n = s.pos.len();
+    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order);
+    grid.builds += 1;
+    let t = &mut *table;
+    t.entity.resize(n, Entity::PLACEHOLDER);
+    t.role.resize(n, Role::Ghost);
+    t.level.resize(n, 0);
+    t.pos.resize(n, DVec2::ZERO);
+    t.vel.resize(n, DVec2::ZERO);
+    t.cell.resize(n, 0);
+    t.slot_of_query.resize(n, 0);
+    for q in 0..n {
+        let slot = s.order[q] as usize;
+        t.entity[slot] = s.entity[q];
+        t.role[slot] = s.role[q];
+        t.level[slot] = s.level[q];
+        t.pos[slot] = s.pos[q];
+        t.vel[slot] = s.vel[q];
+        t.cell[slot] = s.key[q];
+        t.slot_of_query[q] = slot as u32;
+    }
+    t.binned_at.clone_from(&t.pos);
+    if grid.levels.len() > 1 {
+        grid.build_counts();
+    }
+    t.n.resize(n, 0.0);
+    t.p.resize(n, 0.0);
+    t.free_surface.resize(n, false);
+    t.grad_p.resize(n, DVec2::ZERO);
+}
+
+/// End of stage 2: bins again if the prediction moved a particle more than half the skin
+/// since binning, so that the cell scans still find every pair closer than `re`.
+pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut grid: ResMut<CellGrid>, mut scratch: ResMut<SortScratch>) {
+    use rayon::prelude::*;
+    let limit = 0.5 * SKIN * params.re;
+    let moved = table.pos.par_iter().zip(table.binned_at.par_iter()).map(|(p, b)| (*p - *b).length_squared()).reduce(|| 0.0, f64::max);
+    if moved > limit * limit {
+        sort_by_cell(&mut table, &mut grid, &mut scratch.order);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Simulation;
+    use crate::scene::{Scene, tests_support::SMALL};
+    use bevy_ecs::system::RunSystemOnce;
+
+    #[test]
+    fn guard_skin_bins_again_when_a_particle_moved_past_half_the_skin() {
+        let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
+        let re = sim.params().re;
+        let w = sim.world_mut();
+        let builds = w.resource::<CellGrid>().builds;
+        // A small move (a quarter of the skin) keeps the bins.
+        let slot = {
+            let mut t = w.resource_mut::<ParticleTable>();
+            let s = (0..t.len()).find(|&i| t.role[i] == Role::Fluid).unwrap();
+            t.pos[s].x += 0.25 * SKIN * re;
+            s
+        };
+        w.run_system_once(guard_skin).unwrap();
+        assert_eq!(w.resource::<CellGrid>().builds, builds);
+        // Past half the skin: the table is sorted again and every slot sits in its cell, and
+        // each query position still finds its particle.
+        let entity_of_query: Vec<Entity> = {
+            let mut t = w.resource_mut::<ParticleTable>();
+            t.pos[slot].x += 0.5 * re;
+            t.slot_of_query.iter().map(|&s| t.entity[s as usize]).collect()
+        };
+        w.run_system_once(guard_skin).unwrap();
+        assert_eq!(w.resource::<CellGrid>().builds, builds + 1);
+        let grid = w.resource::<CellGrid>();
+        let t = w.resource::<ParticleTable>();
+        for s in 0..t.len() {
+            let c = grid.index_in(t.level[s] as usize, t.pos[s]) as usize;
+            assert_eq!(t.cell[s] as usize, c);
+            assert!((grid.cell_start[c] as usize..grid.cell_start[c + 1] as usize).contains(&s));
+            assert_eq!(t.binned_at[s], t.pos[s]);
+        }
+        for (q, e) in entity_of_query.iter().enumerate() {
+            assert_eq!(t.entity[t.slot_of_query[q] as usize], *e);
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! The cell-sorted copy of the particles that every pair loop reads, and the walk that maps a
+//! particle query onto it.
+
+use super::*;
+
+/// Dense, cell-sorted copy of the particle state used by every pair loop of the step.
+/// Index `i` is a particle's slot this step; `entity[i]` says which particle it is.
+#[derive(Resource, Default, Debug)]
+pub struct ParticleTable {
+    /// Entity of each slot.
+    pub entity: Vec<Entity>,
+    /// Role of each slot.
+    pub role: Vec<Role>,
+    /// Resolution level of each slot (0 = finest).
+    pub level: Vec<u8>,
+    /// Position, m (at binning, then moved by the step's systems).
+    pub pos: Vec<DVec2>,
+    /// Velocity, m/s.
+    pub vel: Vec<DVec2>,
+    /// Number density `n*`.
+    pub n: Vec<f64>,
+    /// Pressure, Pa.
+    pub p: Vec<f64>,
+    /// Free-surface flag.
+    pub free_surface: Vec<bool>,
+    /// Pressure gradient, Pa/m (fluid only).
+    pub grad_p: Vec<DVec2>,
+    /// Multi-resolution scenes: the level whose spacing the slot's pair terms were evaluated at
+    /// this step (its own, or a finer one when it is split). Empty otherwise.
+    pub scale_level: Vec<u8>,
+    /// Multi-resolution scenes: the weight of the split route in the slot's pair terms (1:
+    /// split or finest level, 0: not split, between: blended). Empty otherwise.
+    pub split_weight: Vec<f64>,
+    /// Multi-resolution scenes: the level whose scale the rest of a blended slot's pair terms
+    /// (weight `1 - split_weight`) were evaluated at: its own level, or a finer one that is
+    /// within its split radius while the finest one is only in the blend band (three or more
+    /// levels). Empty otherwise.
+    pub blend_base: Vec<u8>,
+    /// Multi-resolution scenes: with `GradientCorrection::Coarse`, for fluid slots of the
+    /// coarser levels, the gain of the slot's gradient on a linear field without the `d/n0`
+    /// prefactor, `sum r (x) r w / r^2` over its pressured (non-ghost) pair terms and its self
+    /// pairs, as (xx, xy, yy); zero elsewhere. Empty in single-resolution scenes.
+    pub gradient_gain: Vec<glam::DVec3>,
+    /// Multi-resolution scenes with `GradientCorrection::Coarse`: the matrix that multiplies the
+    /// slot's side of its pressure-gradient pair terms (identity where it is not corrected).
+    /// Empty otherwise.
+    pub gradient_correction: Vec<glam::DMat2>,
+    /// Multi-resolution scenes: whether the slot evaluates its pair terms at its own level's
+    /// scale, unsplit (`split_weight` 0, `scale_level` and `blend_base` its level); true for
+    /// ghosts, which have no pair terms of their own and take no part in the gradient. Empty
+    /// otherwise.
+    pub own_scale: Vec<bool>,
+    /// Multi-resolution scenes: whether every pair of the slot with a non-ghost particle is
+    /// between two slots that evaluate at their own scale, on the slot's level, so that the
+    /// balancing of interface forces has nothing to do there. Empty otherwise.
+    pub single_scale: Vec<bool>,
+    /// Multi-resolution scenes with per-level time steps: whether the slot evaluates its number
+    /// density, pressure and pressure gradient this step (`systems::per_level`). Empty otherwise
+    /// (every slot evaluates).
+    pub active: Vec<bool>,
+    /// Grid cell the slot was binned in.
+    pub cell: Vec<u32>,
+    /// Position at binning, m (for the skin check).
+    pub binned_at: Vec<DVec2>,
+    /// Slot of the k-th particle in component-query order (to write results back).
+    pub slot_of_query: Vec<u32>,
+}
+
+impl ParticleTable {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+/// Walks the items of a particle query in the order [`bin_particles`] read it, calling
+/// `f(slot, item)` for each, without looking any particle up: the `k`-th item is the particle
+/// binned into slot `slot_of_query[k]`. Stops and returns false at the first item whose
+/// entity is not the one binned there (the particle set changed within the step); the caller
+/// then looks its particles up.
+pub fn walk_in_binning_order<T>(
+    slot_of_query: &[u32],
+    entity: &[Entity],
+    items: impl Iterator<Item = (Entity, T)>,
+    mut f: impl FnMut(usize, T),
+) -> bool {
+    for (q, (e, item)) in items.enumerate() {
+        match slot_of_query.get(q) {
+            Some(&slot) if entity[slot as usize] == e => f(slot as usize, item),
+            _ => return false,
+        }
+    }
+    true
+}

@@ -1,0 +1,385 @@
+//! The evaluation of the pair sums over every slot ([`number_density_mr`]): the route constants,
+//! the plain loop of slots with one scale around them, the general route, and the step's
+//! number density with its pair list.
+
+use super::*;
+
+/// Rounded ratio of two levels' spacings, `alpha` (an integer by validation).
+#[inline]
+pub(super) fn level_ratio(p: &MpsParams, coarse: usize, fine: usize) -> u32 {
+    let (c, f) = (p.spacing_ratio[coarse], p.spacing_ratio[fine]);
+    (2 * c + f) / (2 * f)
+}
+
+/// The constants of one route, reference level `li` split to `lf`, neighbours on `lj`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct RouteScale {
+    /// Fictitious particles per side of the reference (1: not split).
+    pub(super) alpha_i: u32,
+    /// Fictitious particles per side of the neighbour.
+    pub(super) alpha_j: u32,
+    /// Spacing the pair is evaluated at, m.
+    pub(super) s_f: f64,
+    /// Kernel radius at that spacing, m.
+    pub(super) re_f: f64,
+    /// Largest host distance at which the pair's (fictitious) particles meet, m.
+    pub(super) reach_r: f64,
+    /// Cells of level `lj`'s grid to scan on each side.
+    pub(super) cells: u32,
+}
+
+/// [`RouteScale`] of every `(li, lf, lj)` with `lf <= li` and `lf <= lj`, indexed `[li][lf][lj]`.
+pub(super) type RouteScales = [[[RouteScale; MAX_LEVELS]; MAX_LEVELS]; MAX_LEVELS];
+
+#[allow(clippy::needless_range_loop, reason = "the three indices are levels, used as values too")]
+pub(super) fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> RouteScales {
+    let mut out = RouteScales::default();
+    let ratio = p.re / p.l0;
+    for li in 0..p.levels {
+        for lf in 0..=li {
+            for lj in lf..p.levels {
+                let (si, sj, s_f) = (p.spacing(li as u8), p.spacing(lj as u8), p.spacing(lf as u8));
+                let re_f = ratio * s_f;
+                let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
+                let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
+                out[li][lf][lj] = RouteScale { alpha_i: level_ratio(p, li, lf), alpha_j: level_ratio(p, lj, lf), s_f, re_f, reach_r, cells };
+            }
+        }
+    }
+    out
+}
+
+/// The standard kernel's terms of two unsplit particles of one scale, `r = r_j - r_i`:
+/// `(w, r w / r^2)` where `w > 0` within `re_f` (`re2 = re_f^2`), `None` beyond. The one
+/// arithmetic of [`Scan::plain`] and of the same-scale pairs of [`Scan::route`], so that the
+/// two give the same bits.
+#[inline]
+fn standard_term(r: DVec2, re_f: f64, re2: f64) -> Option<(f64, DVec2)> {
+    let r2 = r.length_squared();
+    if r2 >= re2 {
+        return None;
+    }
+    let w = weight(r2.sqrt(), re_f);
+    (w > 0.0).then(|| (w, r * (w / r2)))
+}
+
+/// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
+/// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
+#[inline]
+fn push_pair(out: &mut PairBlock, j: usize, w: f64, g: DVec2, hydrostatic: Option<(DVec2, DVec2)>) {
+    out.j.push(j as u32);
+    out.w.push(w);
+    out.g.push(g);
+    if let Some((h, hm)) = hydrostatic {
+        out.h.push(h);
+        out.hj.push(hm);
+    }
+}
+
+/// What one reference particle's pair scan needs.
+pub(super) struct Scan<'a> {
+    pub(super) p: MpsParams,
+    pub(super) ratio: f64,
+    pub(super) margin: f64,
+    pub(super) ghat: DVec2,
+    /// Whether the hydrostatic terms are kept (`FictitiousPressure::Hydrostatic`).
+    pub(super) hydrostatic: bool,
+    pub(super) grid: &'a CellGrid,
+    pub(super) pos: &'a [DVec2],
+    pub(super) binned: &'a [DVec2],
+    pub(super) role: &'a [Role],
+    pub(super) level: &'a [u8],
+    pub(super) selfs: &'a SelfTerms,
+    pub(super) scales: RouteScales,
+}
+
+impl Scan<'_> {
+    /// The pair terms of a reference `i` of level `li` that evaluates at its own scale
+    /// (`own_scale`) and has no coarser particle near it, without hydrostatic terms, with the
+    /// gain tensor added to `gain` if `GAIN`: the standard kernel only, as [`Scan::route`]
+    /// computes them (bitwise), in a loop of its own (most particles take it; through `route`
+    /// they cost about half as much again). Returns the number density and whether every
+    /// neighbour evaluates at its own scale too; `None` if a coarser level has a particle near
+    /// `i` (then `route` it is).
+    #[inline]
+    pub(super) fn plain<const GAIN: bool>(
+        &self,
+        i: usize,
+        li: usize,
+        out: &mut PairBlock,
+        gain: &mut DVec3,
+        own_scale: &[bool],
+    ) -> Option<(f64, bool)> {
+        let (pos, bi) = (self.pos, self.binned[i]);
+        for lj in li + 1..self.p.levels {
+            // A coarser particle within the reach of a pair term: the general route. (Its
+            // block is larger than the reach: most of those near an interface have none.)
+            let RouteScale { reach_r, cells, .. } = self.scales[li][li][lj];
+            if self.grid.any_in_block(lj, bi, cells) {
+                let mut near = false;
+                self.grid.for_each_on_level_near(lj, bi, cells, |j| near |= (pos[j] - pos[i]).length_squared() < reach_r * reach_r);
+                if near {
+                    return None;
+                }
+            }
+        }
+        let RouteScale { re_f, cells, .. } = self.scales[li][li][li];
+        let re2 = re_f * re_f;
+        let xi = pos[i];
+        // Summed in locals (the caller's gain is zero on entry: the same bits).
+        let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
+        let role = self.role;
+        self.grid.for_each_on_level_near(li, bi, cells, |j| {
+            let r = pos[j] - xi;
+            if j != i
+                && let Some((w, g)) = standard_term(r, re_f, re2)
+            {
+                sum += w;
+                if GAIN && !role[j].is_ghost() {
+                    b += outer(r, g);
+                }
+                single &= own_scale[j];
+                out.j.push(j as u32);
+                out.w.push(w);
+                out.g.push(g);
+            }
+        });
+        if GAIN {
+            *gain += b;
+        }
+        Some((sum, single))
+    }
+
+    /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
+    /// not split when `lf == li`) to `out`, merging with terms already there for the same
+    /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
+    /// neighbours (self pairs included) to `gain`; returns `scale` times its number density
+    /// (self term included). The terms go straight into the block `out`, the reference's
+    /// from `start` on; with the hydrostatic terms asked for, `h` into `out.h` and `hm` into
+    /// `out.hj` (sorted out by the caller).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn route(
+        &self,
+        i: usize,
+        li: usize,
+        lf: usize,
+        scale: f64,
+        merge: bool,
+        out: &mut PairBlock,
+        start: usize,
+        mut gain: Option<&mut DVec3>,
+    ) -> f64 {
+        let (p, pos) = (&self.p, self.pos);
+        let xi = pos[i];
+        let hydrostatic = self.hydrostatic;
+        let mut sum = 0.0;
+        let alpha_i = self.scales[li][lf][lf].alpha_i;
+        for lj in lf..p.levels {
+            let RouteScale { alpha_j, s_f, re_f, reach_r, cells, .. } = self.scales[li][lf][lj];
+            // No candidate of that level anywhere near (four look-ups).
+            if !self.grid.any_in_block(lj, self.binned[i], cells) {
+                continue;
+            }
+            if alpha_i == 1 && alpha_j == 1 && !merge {
+                // Two unsplit particles of one scale (most pairs): the standard kernel, the
+                // same arithmetic as `pair_term`'s, written straight into the arrays.
+                let re2 = re_f * re_f;
+                self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
+                    let r = pos[j] - xi;
+                    if j != i
+                        && let Some((w, g)) = standard_term(r, re_f, re2)
+                    {
+                        sum += w;
+                        if let Some(b) = gain.as_deref_mut()
+                            && !self.role[j].is_ghost()
+                        {
+                            *b += outer(r, g) * scale;
+                        }
+                        push_pair(out, j, w * scale, g * scale, hydrostatic.then_some((DVec2::ZERO, DVec2::ZERO)));
+                    }
+                });
+                continue;
+            }
+            self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
+                if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
+                    return;
+                }
+                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat, gain.is_some());
+                if t.w > 0.0 {
+                    sum += t.w;
+                    if let Some(b) = gain.as_deref_mut()
+                        && !self.role[j].is_ghost()
+                    {
+                        *b += t.b * scale;
+                    }
+                    let existing = if merge { out.j[start..].iter().position(|&k| k as usize == j).map(|e| start + e) } else { None };
+                    match existing {
+                        Some(e) => {
+                            out.w[e] += t.w * scale;
+                            out.g[e] += t.g * scale;
+                            if hydrostatic {
+                                out.h[e] += t.h * scale;
+                                out.hj[e] += t.hm * scale;
+                            }
+                        }
+                        None => push_pair(out, j, t.w * scale, t.g * scale, hydrostatic.then(|| (t.h * scale, t.hm * scale))),
+                    }
+                }
+            });
+        }
+        if alpha_i > 1 {
+            sum += self.selfs.self_n[alpha_i as usize];
+            if let Some(b) = gain {
+                let s = self.selfs.self_b[alpha_i as usize] * scale;
+                *b += DVec3::new(s, 0.0, s);
+            }
+        }
+        sum * scale
+    }
+}
+
+/// Number density of every fluid and wall particle with the multi-resolution pair terms, and
+/// the step's pair list with the gradient factors.
+pub fn number_density_mr(
+    params: Res<MpsParams>,
+    clock: Res<SimClock>,
+    grid: Res<CellGrid>,
+    selfs: Res<SelfTerms>,
+    mut pairs: ResMut<PairList>,
+    mut table: ResMut<ParticleTable>,
+) {
+    let p = *params;
+    let ratio = p.re / p.l0;
+    let margin = SKIN * p.re;
+    let hydrostatic = p.fictitious_pressure == FictitiousPressure::Hydrostatic;
+    let corrected = p.gradient_correction == GradientCorrection::Coarse;
+    // The symmetric form with the correction keeps the two sides' hydrostatic terms apart.
+    let split_h = corrected && hydrostatic && p.pressure_gradient == PressureGradientForm::Symmetric;
+    let t = &mut *table;
+    let blocks = t.len().div_ceil(BLOCK);
+    pairs.blocks.resize_with(blocks, Default::default);
+    t.scale_level.resize(t.len(), 0);
+    t.split_weight.resize(t.len(), 0.0);
+    t.blend_base.resize(t.len(), 0);
+    t.gradient_gain.resize(t.len(), DVec3::ZERO);
+    t.own_scale.resize(t.len(), true);
+    t.single_scale.resize(t.len(), false);
+    let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
+    let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
+    let scales = route_scales(&p, &grid, margin);
+    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, selfs: &selfs, scales };
+    // Who is split, and how: one pass over the slots (it reads positions only).
+    let decisions = t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK));
+    decisions.zip(t.own_scale.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (((scale_out, weight_out), base_out), own_out))| {
+        for k in 0..scale_out.len() {
+            let i = b * BLOCK + k;
+            let l = level[i];
+            (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() { (l, 1.0, l) } else { scan.decide(i) };
+            own_out[k] = role[i].is_ghost() || (weight_out[k], scale_out[k], base_out[k]) == (0.0, l, l);
+        }
+    });
+    let (scale_level, split_weight, blend_base, own_scale) = (&t.scale_level, &t.split_weight, &t.blend_base, &t.own_scale);
+    // Per-level time steps: which slots evaluate this step (`systems::per_level`).
+    if p.time_stepping == TimeStepping::PerLevel {
+        let step = clock.step;
+        t.active.clear();
+        t.active.resize(t.len(), false);
+        t.active.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            for (k, a) in out.iter_mut().enumerate() {
+                let i = b * BLOCK + k;
+                let li = level[i] as usize;
+                // Walls (and ghosts, which only lend number density) are never held: a wall's
+                // pressure must answer the water coming at it at once.
+                *a = li == 0 || role[i] != Role::Fluid || step.is_multiple_of(p.spacing_ratio[li] as u64) || !own_scale[i];
+            }
+        });
+        // The limiter: the unsplit neighbours of every coarse particle evaluated at another
+        // scale (split or blended), and of every coarse wall particle, evaluate too, so that
+        // the water next to a wall never holds its terms (nor skips the collision model,
+        // whose reference particles are the evaluating ones). Nothing to do on the steps
+        // where every level evaluates. The marks are collected in parallel and set after
+        // (setting a flag twice is setting it once: the same result in any order).
+        let all_evaluate = (1..p.levels).all(|l| step.is_multiple_of(p.spacing_ratio[l] as u64));
+        if !all_evaluate {
+            let marks: Vec<Vec<u32>> = (0..t.len().div_ceil(BLOCK))
+                .into_par_iter()
+                .map(|b| {
+                    let mut out = Vec::new();
+                    for k in b * BLOCK..((b + 1) * BLOCK).min(level.len()) {
+                        if level[k] > 0 && !role[k].is_ghost() && (!own_scale[k] || role[k] != Role::Fluid) {
+                            scan.mark_neighbours(k, &mut out);
+                        }
+                    }
+                    out
+                })
+                .collect();
+            for j in marks.into_iter().flatten() {
+                t.active[j as usize] = true;
+            }
+        }
+    } else {
+        t.active.clear();
+    }
+    let active = &t.active;
+    let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK)).zip(t.single_scale.par_chunks_mut(BLOCK));
+    pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, gain_out), single_out)))| {
+        blk.first = b * BLOCK;
+        blk.offsets.clear();
+        blk.j.clear();
+        blk.w.clear();
+        blk.g.clear();
+        blk.h.clear();
+        blk.hj.clear();
+        blk.offsets.push(0);
+        for (k, n_i) in n_out.iter_mut().enumerate() {
+            let i = blk.first + k;
+            single_out[k] = false;
+            if !active.is_empty() && !active[i] {
+                // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
+                blk.offsets.push(blk.j.len() as u32);
+                continue;
+            }
+            *n_i = 0.0;
+            if role[i].is_ghost() {
+                blk.offsets.push(blk.j.len() as u32);
+                continue;
+            }
+            let li = level[i] as usize;
+            let (lf, lambda, base) = (scale_level[i] as usize, split_weight[i], blend_base[i] as usize);
+            let start = blk.j.len();
+            let mut n = 0.0;
+            // The gain is needed only where the correction can apply: coarse fluid.
+            let mut gain = DVec3::ZERO;
+            let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
+            let plain = match (own_scale[i] && !hydrostatic, wants_gain) {
+                (false, _) => None,
+                (true, false) => scan.plain::<false>(i, li, blk, &mut gain, own_scale),
+                (true, true) => scan.plain::<true>(i, li, blk, &mut gain, own_scale),
+            };
+            if let Some((sum, single)) = plain {
+                n = sum;
+                single_out[k] = single;
+            } else if lambda < 1.0 {
+                n += scan.route(i, li, base, 1.0 - lambda, false, blk, start, wants_gain.then_some(&mut gain));
+            }
+            if lambda > 0.0 {
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, blk, start, wants_gain.then_some(&mut gain));
+            }
+            *n_i = n;
+            gain_out[k] = gain;
+            // h and hm as the pressure gradient wants them: both parts apart (`split_h`:
+            // the reference's offsets' part in `h`, the neighbour's in `hj`), or the form's one.
+            if split_h {
+                for e in start..blk.j.len() {
+                    blk.h[e] -= blk.hj[e];
+                }
+            } else if hydrostatic {
+                if p.pressure_gradient == PressureGradientForm::MinimumPressure {
+                    blk.h[start..].copy_from_slice(&blk.hj[start..]);
+                }
+                blk.hj.truncate(start);
+            }
+            blk.offsets.push(blk.j.len() as u32);
+        }
+    });
+}
