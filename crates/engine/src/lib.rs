@@ -8,12 +8,15 @@
 //! Start from a scene file ([`scene::Scene::load`]) and a [`Simulation`]:
 //!
 //! ```no_run
-//! let scene = mrmps_engine::scene::Scene::load("scenes/dam_break.ron".as_ref()).unwrap();
-//! let mut sim = mrmps_engine::Simulation::new(&scene, 2).unwrap();
+//! use mrmps_engine::prelude::*;
+//! let scene = Scene::load("scenes/dam_break.ron".as_ref()).unwrap();
+//! let mut sim = Simulation::new(&scene, 2).unwrap();
 //! while sim.time() < 0.1 {
 //!     sim.step().unwrap();
 //! }
 //! ```
+//!
+//! [`prelude`] holds what a program that drives a simulation or writes a plugin needs.
 
 pub mod build;
 pub mod checkpoint;
@@ -34,3 +37,21 @@ pub mod timers;
 pub mod validation;
 
 pub use sim::Simulation;
+
+/// What a program that drives a simulation or writes a plugin needs, in one `use`: the
+/// simulation and its scene, overrides and plugins, the stages to add systems to, the state a
+/// system reads and writes each step (the cell-sorted table and the clock), the particle
+/// components and their role, the method's parameters. `crates/example-plugins` is written with
+/// it.
+pub mod prelude {
+    pub use crate::Simulation;
+    pub use crate::components::{Level, Position, Pressure, Role, Velocity};
+    pub use crate::neighbours::ParticleTable;
+    pub use crate::overrides::Override;
+    pub use crate::params::{MpsParams, SimClock};
+    pub use crate::plugin::{Plugin, PluginContext, params};
+    pub use crate::scene::Scene;
+    pub use crate::schedule::MpsStep;
+    pub use crate::sim::ParticleRow;
+    pub use crate::systems::gravity::predict_with_gravity;
+}

@@ -4,10 +4,7 @@
 //!
 //! `cargo run --release -p mrmps-example-plugins --example drive [A_M_S2] [UNTIL_S]`
 
-use mrmps_engine::Simulation;
-use mrmps_engine::components::Role;
-use mrmps_engine::overrides::Override;
-use mrmps_engine::scene::Scene;
+use mrmps_engine::prelude::*;
 use std::path::Path;
 
 fn main() -> Result<(), String> {

@@ -13,12 +13,7 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
-use mrmps_engine::components::Role;
-use mrmps_engine::neighbours::ParticleTable;
-use mrmps_engine::params::SimClock;
-use mrmps_engine::plugin::{Plugin, PluginContext, params};
-use mrmps_engine::schedule::MpsStep;
-use mrmps_engine::systems::gravity::predict_with_gravity;
+use mrmps_engine::prelude::*;
 use serde::Deserialize;
 
 /// The plugins of this crate.
