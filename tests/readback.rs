@@ -51,45 +51,35 @@ fn quiet(cmd: &mut Command) -> &mut Command {
     cmd.env("CI", "1").env("XDG_CONFIG_HOME", cfg).env("RERUN_ANALYTICS", "0")
 }
 
+/// Runs `mrmps run SCENE --until UNTIL --threads 2 --force` with `extra` arguments, the outputs in
+/// `DIR/out` and the viewer log saved to `DIR/run.rrd`, `DIR` a fresh folder named after `tag`.
+fn saved_run(tag: &str, scene: &str, until: &str, extra: &[&str]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mrmps-readback{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = quiet(&mut Command::new(env!("CARGO_BIN_EXE_mrmps")))
+        .args(["run", scene, "--until", until, "--threads", "2", "--force"])
+        .args(extra)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg(format!("--rerun=save={}", dir.join("run.rrd").display()))
+        .current_dir(common::root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    dir
+}
+
 /// Runs the multi-resolution dam break to 0.05 s with the viewer log saved and VTK frames, once.
 fn run_once() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("mrmps-readback-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let rrd = dir.join("run.rrd");
-        let o = quiet(&mut Command::new(env!("CARGO_BIN_EXE_mrmps")))
-            .args(["run", "scenes/dam_break_mr.ron", "--until", "0.05", "--threads", "2", "--vtk", "200", "--force"])
-            .arg("--out")
-            .arg(dir.join("out"))
-            .arg(format!("--rerun=save={}", rrd.display()))
-            .current_dir(common::root())
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        dir
-    })
+    DIR.get_or_init(|| saved_run("", "scenes/dam_break_mr.ron", "0.05", &["--vtk", "200"]))
 }
 
 /// Runs the single-resolution dam break to 0.01 s with the viewer log saved, once.
 fn run_dam_break_once() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("mrmps-readback-sr-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let o = quiet(&mut Command::new(env!("CARGO_BIN_EXE_mrmps")))
-            .args(["run", "scenes/dam_break.ron", "--until", "0.01", "--threads", "2", "--force"])
-            .arg("--out")
-            .arg(dir.join("out"))
-            .arg(format!("--rerun=save={}", dir.join("run.rrd").display()))
-            .current_dir(common::root())
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        dir
-    })
+    DIR.get_or_init(|| saved_run("-sr", "scenes/dam_break.ron", "0.01", &[]))
 }
 
 fn python_check(script: &str, args: &[&Path]) -> String {

@@ -116,12 +116,9 @@ struct RunArgs {
 }
 
 impl RunArgs {
-    fn options(self, memory: run::MemoryGuard) -> (PathBuf, run::RunOptions) {
+    fn options(self, memory: run::MemoryGuard, overrides: Vec<Override>) -> (PathBuf, run::RunOptions) {
         let RunArgs { out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } = self;
-        (
-            out,
-            run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory, overrides: Vec::new() },
-        )
+        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory, overrides })
     }
 }
 
@@ -164,12 +161,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { scene, set, memory } => run::check(&scene, &set, &memory.guard()),
         Command::Run { scene, set, args, memory } => {
-            let (out, opt) = args.options(memory.guard());
-            run::run(&scene, &set, &out, &opt)
+            let (out, opt) = args.options(memory.guard(), set);
+            run::run(&scene, &out, &opt)
         }
         Command::Resume { checkpoint, args } => {
             // The checkpoint's particles were built once already.
-            let (out, opt) = args.options(run::MemoryGuard { allow_large: true, limit_gib: None });
+            let (out, opt) = args.options(run::MemoryGuard { allow_large: true, limit_gib: None }, Vec::new());
             run::resume(&checkpoint, &out, &opt)
         }
     };

@@ -193,7 +193,6 @@ impl ProbeFiles {
 }
 
 /// What `mrmps run` is asked for besides the scene and the folder.
-#[derive(Clone)]
 pub struct RunOptions {
     /// Simulated end time, s (default: the scene's).
     pub until: Option<f64>,
@@ -213,8 +212,8 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
     /// The memory guard.
     pub memory: MemoryGuard,
-    /// The scene overrides of `run --set` (for summary.json; a resumed run's scene already
-    /// holds its run's).
+    /// The scene overrides of `run --set` (empty for `resume`: a checkpoint's scene already
+    /// holds its run's); listed in summary.json.
     pub overrides: Vec<Override>,
 }
 
@@ -265,16 +264,15 @@ fn check_memory(scene: &Scene, guard: &MemoryGuard) -> Result<(), Failure> {
 }
 
 /// `mrmps run SCENE --out DIR [options]`.
-pub fn run(path: &Path, overrides: &[Override], out: &Path, opt: &RunOptions) -> Result<(), Failure> {
-    let (scene, text) = load(path, overrides)?;
+pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+    let (scene, text) = load(path, &opt.overrides)?;
     // The plugins and their parameters are input: checked before anything is written.
     mrmps_engine::plugin::describe_all(&PLUGINS, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     check_memory(&scene, &opt.memory)?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;
     let sim = Simulation::with_plugins(&scene, threads, &PLUGINS).map_err(Failure::run)?;
-    let opt = RunOptions { overrides: overrides.to_vec(), ..opt.clone() };
-    drive(&scene, &text, sim, out, &opt)
+    drive(&scene, &text, sim, out, opt)
 }
 
 /// `mrmps resume CHECKPOINT --out DIR [options]`: continues the run the checkpoint was taken

@@ -59,12 +59,15 @@ struct Appended {
 impl Appended {
     /// Declares an array (type `ty`, `components` per tuple) and appends its block.
     fn array(&mut self, indent: &str, ty: &str, name: Option<&str>, components: usize, bytes: &[u8]) {
+        self.block(indent, ty, name, &format!("NumberOfComponents=\"{components}\""), bytes);
+    }
+
+    /// Declares an array with the attribute `shape` (its components or tuples) and appends its
+    /// block.
+    fn block(&mut self, indent: &str, ty: &str, name: Option<&str>, shape: &str, bytes: &[u8]) {
         let name = name.map(|n| format!(" Name=\"{n}\"")).unwrap_or_default();
         let offset = self.data.len();
-        let _ = writeln!(
-            self.xml,
-            "{indent}<DataArray type=\"{ty}\"{name} NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>"
-        );
+        let _ = writeln!(self.xml, "{indent}<DataArray type=\"{ty}\"{name} {shape} format=\"appended\" offset=\"{offset}\"/>");
         self.data.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
         self.data.extend_from_slice(bytes);
     }
@@ -91,14 +94,9 @@ pub fn polydata(rows: &[ParticleRow], n0: f64, t: f64, pressure_scale_pa: f64, r
     let _ =
         writeln!(a.xml, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">");
     a.xml.push_str("  <PolyData>\n    <FieldData>\n");
-    let field = |a: &mut Appended, name: &str, v: f64| {
-        let offset = a.data.len();
-        let _ = writeln!(a.xml, "      <DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"appended\" offset=\"{offset}\"/>");
-        a.data.extend_from_slice(&8u64.to_le_bytes());
-        a.data.extend_from_slice(&v.to_le_bytes());
-    };
-    field(&mut a, "TimeValue", t);
-    field(&mut a, "pressure_scale_pa", pressure_scale_pa);
+    for (name, v) in [("TimeValue", t), ("pressure_scale_pa", pressure_scale_pa)] {
+        a.block("      ", "Float64", Some(name), "NumberOfTuples=\"1\"", &v.to_le_bytes());
+    }
     a.xml.push_str("    </FieldData>\n");
     let _ = writeln!(a.xml, "    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">");
     let (outer, inner) = ("      ", "        ");

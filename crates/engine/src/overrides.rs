@@ -161,16 +161,10 @@ fn is_word(c: u8) -> bool {
 fn skip_value(b: &[u8], i: usize) -> Option<usize> {
     let i = skip_ws(b, i);
     match *b.get(i)? {
-        b'"' => {
+        // A string or a char, to its closing quote (escapes skipped).
+        quote @ (b'"' | b'\'') => {
             let mut k = i + 1;
-            while k < b.len() && b[k] != b'"' {
-                k += if b[k] == b'\\' { 2 } else { 1 };
-            }
-            (k < b.len()).then_some(k + 1)
-        }
-        b'\'' => {
-            let mut k = i + 1;
-            while k < b.len() && b[k] != b'\'' {
+            while k < b.len() && b[k] != quote {
                 k += if b[k] == b'\\' { 2 } else { 1 };
             }
             (k < b.len()).then_some(k + 1)

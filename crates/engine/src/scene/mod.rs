@@ -566,12 +566,12 @@ impl Scene {
             scene.validate().map_err(|e| SceneError { place: format!("{shown}: {}", e.place), ..e })?;
             return Ok((scene, text));
         }
+        let mut scene = scene;
         for o in overrides {
             text = crate::overrides::apply(&text, o).map_err(|message| SceneError { place: shown.clone(), message })?;
             // Parsed after each, so that a failure names the override that caused it.
-            Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}: --set {o}"), message: e.message })?;
+            scene = Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}: --set {o}"), message: e.message })?;
         }
-        let scene = Scene::from_ron(&text).map_err(|e| SceneError { place: format!("{shown}: --set"), message: e.message })?;
         let named = |place: &str| {
             overrides
                 .iter()
