@@ -39,6 +39,9 @@ pub fn check(path: &Path, overrides: &[Override], memory: &MemoryGuard) -> Resul
     for o in overrides {
         println!("override: {o}");
     }
+    // The engine's own terms the scene uses, built as plugins (mrmps_engine::terms).
+    let engine = mrmps_engine::terms::engine_plugins(&mrmps_engine::schedule::Features::of(&scene, &p));
+    println!("engine plugins: {}", engine.iter().map(|e| e.name()).collect::<Vec<_>>().join(", "));
     for line in plugins {
         println!("plugin {line}");
     }

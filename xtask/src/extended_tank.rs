@@ -113,7 +113,7 @@ fn variant(mr: &Scene, dx: f64, level: u8, k: usize) -> Scene {
             // The extension (block 0, from `extended_left`) up to its last whole far spacing
             // goes to the far level; its walls and ghosts there too, three far layers thick.
             let far = level + 1;
-            s.levels.push(LevelSpec { spacing_ratio: 2 * s.spacing_ratio(level) });
+            s.levels.push(LevelSpec { spacing_ratio: 2 * s.spacing_ratio(level), layout: Default::default() });
             let far_spacing = 2.0 * spacing;
             let x_far = (s.fluid[0].max_m.0 / far_spacing + 1e-9).floor() * far_spacing;
             let rest = FluidBlock { min_m: (x_far, 0.0), ..s.fluid[0].clone() };

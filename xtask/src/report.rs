@@ -31,7 +31,7 @@ fn dam_break_mr(mr: &Scene, ratio: u32, nx: u32, ny: u32) -> Scene {
     let (w, h) = (80.0 * l0, 160.0 * l0);
     let (cx, cy) = (nx as f64 * l0, ny as f64 * l0);
     s.name = format!("dam_break_mr_a{ratio}_{nx}x{ny}");
-    s.levels = vec![LevelSpec { spacing_ratio: ratio }];
+    s.levels = vec![LevelSpec { spacing_ratio: ratio, layout: Default::default() }];
     s.fluid = vec![
         FluidBlock { min_m: (0.0, 0.0), max_m: (cx, cy), level: 1 },
         FluidBlock { min_m: (cx, 0.0), max_m: (w, cy), level: 0 },

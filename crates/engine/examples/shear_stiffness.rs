@@ -7,6 +7,7 @@
 //! (`alpha = 1`) and for the split route of Eq. 11 (`alpha` = 2, 3, 4: both hosts split to
 //! the fine scale, as at every coarse-coarse pair of a split particle).
 use glam::DVec2;
+use mrmps_engine::components::FictitiousLayout;
 use mrmps_engine::kernel::lattice_constants;
 use mrmps_engine::systems::multi_resolution::pair_term;
 
@@ -26,7 +27,17 @@ fn main() {
                 }
                 let shift = if iy % 2 != 0 { -delta } else { 0.0 };
                 let xj = DVec2::new((ix as f64 + shift) * s, iy as f64 * s);
-                sum += pair_term(DVec2::ZERO, alpha, xj, alpha, s_f, ratio * s_f, DVec2::ZERO, false).g;
+                sum += pair_term(
+                    DVec2::ZERO,
+                    (FictitiousLayout::Square, alpha),
+                    xj,
+                    (FictitiousLayout::Square, alpha),
+                    s_f,
+                    ratio * s_f,
+                    DVec2::ZERO,
+                    false,
+                )
+                .g;
             }
         }
         let stiffness = 2.0 / n0 * sum.x / delta;

@@ -64,6 +64,7 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
                 }
                 let mut p = ParticleBundle::at_rest(x, Role::Fluid);
                 p.level = Level(b.level);
+                p.layout = scene.layout(b.level);
                 out.push(p);
             }
         }
@@ -79,6 +80,7 @@ pub fn fixed_particles(scene: &Scene) -> Vec<ParticleBundle> {
             if w.contains(c.x, c.y) {
                 let mut p = ParticleBundle::at_rest(c, role);
                 p.level = Level(w.level);
+                p.layout = scene.layout(w.level);
                 out.push(p);
             }
         }

@@ -1,5 +1,5 @@
 //! Per-particle components. Every particle is one entity with all of these; its [`Role`] and
-//! [`Level`] are set at spawn and never change, so the archetype stays the same all run long
+//! [`Level`] (and [`FictitiousLayout`]) are set at spawn and never change, so the archetype stays the same all run long
 //! (no markers added or removed per step).
 
 use bevy_ecs::prelude::*;
@@ -29,6 +29,56 @@ pub struct FreeSurface(pub bool);
 /// coarser levels; a single-resolution scene has every particle on level 0.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
 pub struct Level(pub u8);
+
+/// How a particle is split into fictitious particles when it meets finer ones: the
+/// host/fictitious layout (paper sec. 3). Set at spawn from its level's `layout` in the scene
+/// and never changed. The multi-resolution pair terms read it per particle
+/// ([`crate::systems::multi_resolution`]): another pattern is a new variant with its offsets
+/// ([`FictitiousLayout::offsets`]) and its reach ([`FictitiousLayout::extent`]); the self terms
+/// of Eq. 16 follow from the offsets, and the one shortcut of the pair sums that relies on the
+/// square lattice is kept to it.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Deserialize, serde::Serialize)]
+pub enum FictitiousLayout {
+    /// The paper's: a host `alpha s_f` wide stands for the `alpha x alpha` fictitious particles
+    /// of spacing `s_f` of the fine lattice it covers, at offsets `((k + 1/2) - alpha/2) s_f` in
+    /// x and in y (Fig. 2).
+    #[default]
+    Square,
+}
+
+impl FictitiousLayout {
+    /// Every layout (the self terms are tabulated for each).
+    pub const ALL: [FictitiousLayout; 1] = [FictitiousLayout::Square];
+
+    /// Offsets from the host of the fictitious particles of spacing `s_f` of a host `alpha
+    /// s_f` wide (`alpha^2` of them for the square).
+    #[inline]
+    pub fn offsets(self, alpha: u32, s_f: f64) -> impl Iterator<Item = DVec2> {
+        match self {
+            FictitiousLayout::Square => {
+                let half = 0.5 * alpha as f64;
+                (0..alpha).flat_map(move |ky| (0..alpha).map(move |kx| DVec2::new((kx as f64 + 0.5 - half) * s_f, (ky as f64 + 0.5 - half) * s_f)))
+            }
+        }
+    }
+
+    /// Distance from a host of spacing `s_host` to its farthest fictitious particle of spacing
+    /// `s_f`, m: for the square, half its diagonal less half a fictitious spacing's,
+    /// `(s_host - s_f) / sqrt(2)`.
+    #[inline]
+    pub fn extent(self, s_host: f64, s_f: f64) -> f64 {
+        match self {
+            FictitiousLayout::Square => (s_host - s_f) * std::f64::consts::FRAC_1_SQRT_2,
+        }
+    }
+
+    /// The largest [`FictitiousLayout::extent`] of any layout: the reach the split rule and the
+    /// candidate search allow for, whatever the layouts of the particles met.
+    #[inline]
+    pub fn widest_extent(s_host: f64, s_f: f64) -> f64 {
+        Self::ALL.iter().map(|l| l.extent(s_host, s_f)).fold(0.0, f64::max)
+    }
+}
 
 /// What a particle does in the step (paper sec. 2.5).
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -121,6 +171,8 @@ pub struct ParticleBundle {
     pub free_surface: FreeSurface,
     /// Resolution level.
     pub level: Level,
+    /// How it is split into fictitious particles.
+    pub layout: FictitiousLayout,
     /// Role in the step.
     pub role: Role,
 }
@@ -135,7 +187,33 @@ impl ParticleBundle {
             number_density: NumberDensity(0.0),
             free_surface: FreeSurface(false),
             level: Level(0),
+            layout: FictitiousLayout::Square,
             role,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_layout_centres_its_fictitious_particles_on_the_host_within_its_extent() {
+        // Bound: round-off. The split rule and the candidate search trust `extent` as the
+        // farthest fictitious particle (a smaller value would lose pairs), and Eqs. 9-16 put
+        // the host at the fictitious particles' centroid.
+        for layout in FictitiousLayout::ALL {
+            for alpha in 2..=6u32 {
+                let s_f = 0.01;
+                let offs: Vec<DVec2> = layout.offsets(alpha, s_f).collect();
+                assert_eq!(offs.len(), (alpha * alpha) as usize, "{layout:?} alpha {alpha}");
+                let centroid = offs.iter().copied().sum::<DVec2>() / offs.len() as f64;
+                assert!(centroid.length() < 1e-15, "{layout:?} alpha {alpha}: centroid {centroid}");
+                let far = offs.iter().map(|o| o.length()).fold(0.0, f64::max);
+                let extent = layout.extent(alpha as f64 * s_f, s_f);
+                assert!((far - extent).abs() < 1e-15, "{layout:?} alpha {alpha}: farthest {far}, extent {extent}");
+                assert!(FictitiousLayout::widest_extent(alpha as f64 * s_f, s_f) >= extent);
+            }
         }
     }
 }

@@ -33,6 +33,7 @@ pub mod scene;
 pub mod schedule;
 pub mod sim;
 pub mod systems;
+pub mod terms;
 pub mod timers;
 pub mod validation;
 

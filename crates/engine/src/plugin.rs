@@ -26,6 +26,12 @@ pub struct PluginContext<'a> {
     pub world: &'a mut World,
     /// The step schedule: add systems to its [`crate::schedule::MpsStep`] stages.
     pub step: &'a mut Schedule,
+    /// The schedule that evaluates the initial state before the first step (the same stages,
+    /// without the motion): add a system here too if it must see `t = 0`.
+    pub initial: &'a mut Schedule,
+    /// What the scene needs scheduled (its levels, optional terms, moving bodies): a plugin may
+    /// choose its systems by it.
+    pub features: crate::schedule::Features,
     /// The scene being built.
     pub scene: &'a Scene,
 }

@@ -18,16 +18,18 @@
 //! 9. **Diagnostics**: clock, next `dt`, health numbers and guards.
 //! 10. **Output**: probes, when due.
 //!
-//! A new term is a system added to its stage with [`crate::Simulation::schedule_mut`]; the
-//! loop itself never changes.
+//! Stages 1, 2, 4, 5, 7, 9 and 10 are the core loop ([`core_schedules`]); the number density
+//! and gradient, and every optional term, are added by plugins ([`crate::terms`] for the
+//! engine's own, a scene's `plugins` block for a user's, [`crate::plugin`]), so a new term is
+//! a plugin, and the loop itself never changes.
 
 use crate::diagnostics::{advance_clock, check_health};
 use crate::neighbours::{bin_particles, guard_skin};
-use crate::probes::{probes_due, sample_probes, sample_profiles};
-use crate::systems::{
-    collision, correction, equation_of_state, free_surface, gravity, multi_resolution, number_density, per_level, pressure_gradient, rigid_motion,
-    viscosity,
-};
+use crate::params::MpsParams;
+use crate::plugin::{Plugin, PluginContext};
+use crate::probes::{probes_due, sample_probes};
+use crate::scene::{GradientCorrection, InterfaceForces, Probe, Scene, TimeStepping};
+use crate::systems::{correction, equation_of_state, free_surface, gravity};
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;
@@ -140,92 +142,76 @@ fn strict() -> bevy_ecs::schedule::ScheduleBuildSettings {
     bevy_ecs::schedule::ScheduleBuildSettings { ambiguity_detection: bevy_ecs::schedule::LogLevel::Error, ..Default::default() }
 }
 
-/// The step schedule for a scene with `features`: only the systems it needs. Built with
-/// ambiguity detection at error level: two systems that share data with no order between them
-/// (a system added to a stage that races another, say) make the build fail, at
-/// [`crate::Simulation::new`] or at the first step after a system is added.
-pub fn step_schedule(features: Features) -> Schedule {
+impl Features {
+    /// What `scene`, read into `params`, needs scheduled.
+    pub fn of(scene: &Scene, params: &MpsParams) -> Self {
+        let mr = params.levels > 1;
+        Features {
+            viscosity: params.nu > 0.0,
+            collision: params.collision.is_some(),
+            multi_resolution: mr,
+            balanced_interface_forces: mr && params.interface_forces == InterfaceForces::Balanced,
+            coarse_gradient_correction: mr && params.gradient_correction == GradientCorrection::Coarse,
+            per_level_time_steps: mr && params.time_stepping == TimeStepping::PerLevel,
+            moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
+            profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
+        }
+    }
+}
+
+/// The core loop, what every scene runs: `(initial, step)`, the schedule that evaluates the
+/// initial state (no motion) and the step schedule, with their stages in order and no
+/// number density or pressure gradient yet (an evaluation plugin of [`crate::terms`] adds
+/// them). Built with ambiguity detection at error level: two systems that share data with no
+/// order between them (a system added to a stage that races another, say) make the build
+/// fail, at [`crate::Simulation::new`] or at the first step after a system is added.
+pub fn core_schedules() -> (Schedule, Schedule) {
     let mut s = Schedule::new(MpsStepSchedule);
     s.set_build_settings(strict());
     chained_stages(&mut s);
     s.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
-    if features.viscosity {
-        s.add_systems(viscosity::viscosity_eq5.in_set(MpsStep::Prediction).before(gravity::predict_with_gravity));
-    }
     s.add_systems((gravity::predict_with_gravity, guard_skin).chain().in_set(MpsStep::Prediction));
-    if features.multi_resolution {
-        s.add_systems(multi_resolution::number_density_mr.in_set(MpsStep::NumberDensity));
-        if features.per_level_time_steps {
-            // Before the balancing of interface forces: they touch different fields (the restore
-            // the held slots' n, P, flag, gradient and correction; the balancing the pair
-            // factors), but a schedule with no order between two systems that share data is
-            // refused (tests below).
-            s.add_systems(
-                per_level::restore_held_terms
-                    .in_set(MpsStep::NumberDensity)
-                    .after(multi_resolution::number_density_mr)
-                    .before(multi_resolution::symmetrize_pair_forces),
-            );
-        }
-        if features.balanced_interface_forces {
-            s.add_systems(multi_resolution::symmetrize_pair_forces.in_set(MpsStep::NumberDensity).after(multi_resolution::number_density_mr));
-        }
-    } else {
-        s.add_systems(number_density::number_density_eq3.in_set(MpsStep::NumberDensity));
-    }
     s.add_systems(free_surface::free_surface_eq8.in_set(MpsStep::FreeSurface));
     s.add_systems(equation_of_state::equation_of_state_eq7.in_set(MpsStep::EquationOfState));
-    if features.multi_resolution {
-        if features.coarse_gradient_correction {
-            s.add_systems(
-                multi_resolution::gradient_correction_matrix.in_set(MpsStep::PressureGradient).before(multi_resolution::pressure_gradient_mr),
-            );
-        }
-        s.add_systems(multi_resolution::pressure_gradient_mr.in_set(MpsStep::PressureGradient));
-    } else {
-        s.add_systems(pressure_gradient::pressure_gradient_eq4.in_set(MpsStep::PressureGradient));
-    }
     s.add_systems(correction::pressure_correction.in_set(MpsStep::Correction));
-    if features.collision {
-        s.add_systems(collision::collision_model.in_set(MpsStep::Correction).after(correction::pressure_correction).before(correction::write_back));
-    }
     s.add_systems(correction::write_back.in_set(MpsStep::Correction).after(correction::pressure_correction));
-    if features.per_level_time_steps {
-        s.add_systems(per_level::store_held_terms.in_set(MpsStep::Correction).after(correction::write_back));
-    }
-    if features.moving_bodies {
-        s.add_systems(rigid_motion::prescribed_motion.in_set(MpsStep::RigidMotion));
-    }
     s.add_systems((advance_clock, check_health).chain().in_set(MpsStep::Diagnostics));
     s.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
-    if features.profiles {
-        // Both write the probes' buffers (different ones): an order, so that the schedule has
-        // no ambiguity.
-        s.add_systems(sample_profiles.in_set(MpsStep::Output).after(sample_probes));
+
+    // The initial evaluation: the same stages without the motion (no prediction, gradient,
+    // correction, rigid motion or clock), so that a plugin adds its system to a stage of
+    // either schedule the same way.
+    let mut init = Schedule::new(MpsInitialSchedule);
+    init.set_build_settings(strict());
+    for pair in MpsStep::ALL.windows(2) {
+        init.configure_sets(pair[0].before(pair[1]));
     }
-    s
+    init.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
+    init.add_systems(free_surface::free_surface_eq8.in_set(MpsStep::FreeSurface));
+    init.add_systems(equation_of_state::equation_of_state_eq7.in_set(MpsStep::EquationOfState));
+    init.add_systems(correction::write_back.in_set(MpsStep::Correction));
+    init.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
+    (init, s)
 }
 
-/// Evaluates `n`, the free surface and `P` of the initial state without moving anything, and
-/// takes the `t = 0` probe samples.
-pub fn initial_schedule(features: Features) -> Schedule {
-    let mut s = Schedule::new(MpsInitialSchedule);
-    s.set_build_settings(strict());
-    let mr = features.multi_resolution;
-    s.add_systems(
-        (
-            bin_particles,
-            number_density::number_density_eq3.run_if(move || !mr),
-            multi_resolution::number_density_mr.run_if(move || mr),
-            free_surface::free_surface_eq8,
-            equation_of_state::equation_of_state_eq7,
-            correction::write_back,
-            sample_probes.run_if(probes_due),
-            sample_profiles.run_if(move || features.profiles),
-        )
-            .chain(),
-    );
-    s
+/// The schedules of a scene: the core loop, the engine plugins its `features` call for
+/// ([`crate::terms::engine_plugins`]), then `plugins` (the scene's `plugins` block, each with
+/// its parameters), all built in `world` the same way.
+pub fn build_schedules(
+    world: &mut World,
+    scene: &Scene,
+    features: Features,
+    plugins: &[(&dyn Plugin, &ron::Value)],
+) -> Result<(Schedule, Schedule), String> {
+    let (mut initial, mut step) = core_schedules();
+    let unit = ron::Value::Unit;
+    let engine = crate::terms::engine_plugins(&features);
+    let all = engine.iter().map(|p| (*p, &unit)).chain(plugins.iter().copied());
+    for (plugin, params) in all {
+        let mut ctx = PluginContext { world, step: &mut step, initial: &mut initial, scene, features };
+        plugin.build(params, &mut ctx).map_err(|e| format!("plugin {:?}: {e}", plugin.name()))?;
+    }
+    Ok((initial, step))
 }
 
 #[cfg(test)]
@@ -254,10 +240,13 @@ mod tests {
         // Two systems that touch the same data with no order between them would run in either
         // order (and, on several threads, at once): bevy_ecs reports each such pair, here as an
         // error, for every combination of the optional terms.
+        let scene = Scene::from_ron(crate::scene::tests_support::SMALL).unwrap();
         for features in all_features() {
-            for mut schedule in [step_schedule(features), initial_schedule(features)] {
+            let mut world = World::new();
+            world.insert_resource(MpsParams::from_scene(&scene));
+            let (initial, step) = build_schedules(&mut world, &scene, features, &[]).unwrap();
+            for mut schedule in [step, initial] {
                 assert_eq!(schedule.get_build_settings().ambiguity_detection, bevy_ecs::schedule::LogLevel::Error);
-                let mut world = World::new();
                 if let Err(e) = schedule.initialize(&mut world) {
                     panic!("{features:?}: {}", e.to_string(schedule.graph(), &world));
                 }

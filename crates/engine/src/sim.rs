@@ -6,12 +6,9 @@ use crate::diagnostics::{Blowup, Health, RunExtremes, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
-use crate::scene::{GradientCorrection, InterfaceForces, Probe, Scene, TimeStepping};
-use crate::schedule::{Features, MpsStep, initial_schedule, step_schedule};
-use crate::systems::collision::CollisionScratch;
-use crate::systems::multi_resolution::SelfTerms;
+use crate::scene::{Scene, TimeStepping};
+use crate::schedule::{Features, MpsStep, build_schedules};
 use crate::systems::rigid_motion::RigidBodies;
-use crate::systems::viscosity::ViscousScratch;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
 
@@ -89,35 +86,18 @@ impl Simulation {
         world.init_resource::<ParticleTable>();
         world.init_resource::<PairList>();
         world.init_resource::<SortScratch>();
-        world.init_resource::<ViscousScratch>();
-        world.init_resource::<CollisionScratch>();
         world.init_resource::<StepStats>();
         world.init_resource::<RunExtremes>();
         world.init_resource::<Health>();
         world.init_resource::<StageTimers>();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start {threads} threads: {e}"))?;
-        let features = Features {
-            viscosity: params.nu > 0.0,
-            collision: params.collision.is_some(),
-            multi_resolution: params.levels > 1,
-            balanced_interface_forces: params.levels > 1 && params.interface_forces == InterfaceForces::Balanced,
-            coarse_gradient_correction: params.levels > 1 && params.gradient_correction == GradientCorrection::Coarse,
-            per_level_time_steps: params.levels > 1 && params.time_stepping == TimeStepping::PerLevel,
-            moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
-            profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
-        };
-        if features.multi_resolution {
-            world.insert_resource(SelfTerms::new(params.re / params.l0));
-        }
-        let mut init = initial_schedule(features);
-        pool.install(|| init.run(&mut world));
-        let mut step = step_schedule(features);
-        for (plugin, used) in plugins {
-            let mut ctx = crate::plugin::PluginContext { world: &mut world, step: &mut step, scene };
-            plugin.build(&used.params, &mut ctx).map_err(|e| format!("plugin {:?}: {e}", plugin.name()))?;
-        }
+        let features = Features::of(scene, &params);
+        let used: Vec<_> = plugins.iter().map(|(p, used)| (*p, &used.params)).collect();
+        let (mut init, mut step) = build_schedules(&mut world, scene, features, &used)?;
         // Built now, so that a schedule with ambiguous system order is an error here.
+        init.initialize(&mut world).map_err(|e| format!("the initial schedule: {}", e.to_string(init.graph(), &world)))?;
         step.initialize(&mut world).map_err(|e| format!("the step schedule: {}", e.to_string(step.graph(), &world)))?;
+        pool.install(|| init.run(&mut world));
         Ok(Self { world, step, pool, counts })
     }
 

@@ -512,7 +512,7 @@ pub fn with_layout(scene: &Scene, name: &str, levels: &[u32], blocks: &[LatticeB
     let mut s = scene.clone();
     let l0 = s.numerics.spacing_m;
     s.name = name.to_string();
-    s.levels = levels.iter().map(|&r| crate::scene::LevelSpec { spacing_ratio: r }).collect();
+    s.levels = levels.iter().map(|&r| crate::scene::LevelSpec { spacing_ratio: r, layout: Default::default() }).collect();
     s.fluid = blocks
         .iter()
         .map(|&((x0, y0), (x1, y1), level)| crate::scene::FluidBlock {

@@ -25,6 +25,9 @@ pub struct ParticleTable {
     pub free_surface: Vec<bool>,
     /// Pressure gradient, Pa/m (fluid only).
     pub grad_p: Vec<DVec2>,
+    /// Multi-resolution scenes: how each slot is split into fictitious particles, from its
+    /// particle's component (`multi_resolution::gather_layouts`). Empty otherwise.
+    pub layout: Vec<crate::components::FictitiousLayout>,
     /// Multi-resolution scenes: the level whose spacing the slot's pair terms were evaluated at
     /// this step (its own, or a finer one when it is split). Empty otherwise.
     pub scale_level: Vec<u8>,

@@ -377,6 +377,10 @@ fn two() -> u32 {
 pub struct LevelSpec {
     /// Spacing of the level over `l0`: an integer >= 2, a multiple of every finer level's.
     pub spacing_ratio: u32,
+    /// How its particles are split into fictitious particles when they meet finer ones
+    /// (default `Square`, the paper's `alpha x alpha` pattern).
+    #[serde(default)]
+    pub layout: crate::components::FictitiousLayout,
 }
 
 /// A rectangle of fluid, filled with particles on the lattice of its level whose cells lie in
@@ -616,6 +620,11 @@ impl Scene {
     /// Kernel radius `re` of the finest level, m.
     pub fn kernel_radius(&self) -> f64 {
         self.numerics.spacing_m * self.numerics.kernel_ratio
+    }
+
+    /// The fictitious layout of `level`'s particles (level 0, never split: `Square`).
+    pub fn layout(&self, level: u8) -> crate::components::FictitiousLayout {
+        if level == 0 { Default::default() } else { self.levels[level as usize - 1].layout }
     }
 
     /// Spacing of `level` over `l0` (1 for level 0).

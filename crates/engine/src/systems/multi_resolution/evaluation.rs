@@ -40,7 +40,7 @@ pub(super) fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> Route
             for lj in lf..p.levels {
                 let (si, sj, s_f) = (p.spacing(li as u8), p.spacing(lj as u8), p.spacing(lf as u8));
                 let re_f = ratio * s_f;
-                let reach_r = re_f + ((si - s_f) + (sj - s_f)) * FRAC_1_SQRT_2;
+                let reach_r = re_f + FictitiousLayout::widest_extent(si, s_f) + FictitiousLayout::widest_extent(sj, s_f);
                 let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
                 out[li][lf][lj] = RouteScale { alpha_i: level_ratio(p, li, lf), alpha_j: level_ratio(p, lj, lf), s_f, re_f, reach_r, cells };
             }
@@ -89,6 +89,8 @@ pub(super) struct Scan<'a> {
     pub(super) binned: &'a [DVec2],
     pub(super) role: &'a [Role],
     pub(super) level: &'a [u8],
+    /// Each slot's fictitious layout ([`gather_layouts`]).
+    pub(super) layout: &'a [FictitiousLayout],
     pub(super) selfs: &'a SelfTerms,
     pub(super) scales: RouteScales,
 }
@@ -174,6 +176,7 @@ impl Scan<'_> {
         let hydrostatic = self.hydrostatic;
         let mut sum = 0.0;
         let alpha_i = self.scales[li][lf][lf].alpha_i;
+        let layout_i = self.layout[i];
         for lj in lf..p.levels {
             let RouteScale { alpha_j, s_f, re_f, reach_r, cells, .. } = self.scales[li][lf][lj];
             // No candidate of that level anywhere near (four look-ups).
@@ -204,7 +207,7 @@ impl Scan<'_> {
                 if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
                     return;
                 }
-                let t = pair_term(xi, alpha_i, pos[j], alpha_j, s_f, re_f, self.ghat, gain.is_some());
+                let t = pair_term(xi, (layout_i, alpha_i), pos[j], (self.layout[j], alpha_j), s_f, re_f, self.ghat, gain.is_some());
                 if t.w > 0.0 {
                     sum += t.w;
                     if let Some(b) = gain.as_deref_mut()
@@ -228,13 +231,29 @@ impl Scan<'_> {
             });
         }
         if alpha_i > 1 {
-            sum += self.selfs.self_n[alpha_i as usize];
+            sum += self.selfs.self_n[layout_i as usize][alpha_i as usize];
             if let Some(b) = gain {
-                let s = self.selfs.self_b[alpha_i as usize] * scale;
+                let s = self.selfs.self_b[layout_i as usize][alpha_i as usize] * scale;
                 *b += DVec3::new(s, 0.0, s);
             }
         }
         sum * scale
+    }
+}
+
+/// Before [`number_density_mr`]: each slot's [`FictitiousLayout`], from its particle's
+/// component, into `ParticleTable::layout` (the table is rebuilt every step; the walk in
+/// binning order looks no particle up).
+pub fn gather_layouts(particles: Query<(Entity, &FictitiousLayout)>, mut table: ResMut<ParticleTable>) {
+    let t = &mut *table;
+    t.layout.clear();
+    t.layout.resize(t.len(), FictitiousLayout::Square);
+    let (slot_of_query, entity, out) = (&t.slot_of_query, &t.entity, &mut t.layout);
+    if !walk_in_binning_order(slot_of_query, entity, particles.iter().map(|(e, l)| (e, *l)), |s, l| out[s] = l) {
+        // Only if something changed the particle set within the step: slower but correct.
+        for (s, e) in entity.iter().enumerate() {
+            out[s] = *particles.get(*e).expect("every slot is a particle").1;
+        }
     }
 }
 
@@ -264,10 +283,10 @@ pub fn number_density_mr(
     t.gradient_gain.resize(t.len(), DVec3::ZERO);
     t.own_scale.resize(t.len(), true);
     t.single_scale.resize(t.len(), false);
-    let (pos, role, level, binned) = (&t.pos, &t.role, &t.level, &t.binned_at);
+    let (pos, role, level, binned, layout) = (&t.pos, &t.role, &t.level, &t.binned_at, &t.layout);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
     let scales = route_scales(&p, &grid, margin);
-    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, selfs: &selfs, scales };
+    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, layout, selfs: &selfs, scales };
     // Who is split, and how: one pass over the slots (it reads positions only).
     let decisions = t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK));
     decisions.zip(t.own_scale.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (((scale_out, weight_out), base_out), own_out))| {

@@ -57,9 +57,9 @@
 //! `interface_forces.rs` ([`symmetrize_pair_forces`]), `correction.rs`
 //! ([`gradient_correction_matrix`]), `gradient.rs` ([`pressure_gradient_mr`]); the tests here.
 
-use crate::components::Role;
+use crate::components::{FictitiousLayout, Role};
 use crate::kernel::weight;
-use crate::neighbours::{BLOCK, CellGrid, PairBlock, PairList, ParticleTable, SKIN};
+use crate::neighbours::{BLOCK, CellGrid, PairBlock, PairList, ParticleTable, SKIN, walk_in_binning_order};
 use crate::operators::{gradient_prefactor, pressure_offset};
 use crate::params::MpsParams;
 use crate::params::SimClock;
@@ -67,7 +67,6 @@ use crate::scene::{CoarseSplit, FictitiousPressure, GradientCorrection, MAX_LEVE
 use bevy_ecs::prelude::*;
 use glam::{DMat2, DVec2, DVec3};
 use rayon::prelude::*;
-use std::f64::consts::FRAC_1_SQRT_2;
 
 mod correction;
 mod evaluation;
@@ -122,6 +121,25 @@ mod tests {
     }
 
     #[test]
+    fn each_slot_takes_the_layout_of_its_particle() {
+        // The layout is data on the particle: the evaluation reads it from the table, which
+        // takes it from each particle's component whatever the cell order.
+        let scene = interface_scene(2);
+        assert!(scene.levels.iter().all(|l| l.layout == FictitiousLayout::Square));
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let world = sim.world_mut();
+        let mut q = world.query::<(Entity, &FictitiousLayout)>();
+        let of: std::collections::HashMap<Entity, FictitiousLayout> = q.iter(world).map(|(e, l)| (e, *l)).collect();
+        let t = world.resource::<ParticleTable>();
+        assert_eq!(t.layout.len(), t.len());
+        assert!((0..t.len()).all(|i| t.layout[i] == of[&t.entity[i]]));
+        let bad =
+            Scene::from_ron(&crate::scene::tests_support::SMALL.replace("end_time_s", "levels: [(spacing_ratio: 2, layout: Hexagonal)], end_time_s"));
+        assert!(bad.unwrap_err().to_string().contains("Hexagonal"));
+    }
+
+    #[test]
     fn split_route_reproduces_n0_and_the_identity_gain_inside_a_coarse_lattice() {
         // Bound: round-off (1e-12). The alpha^2 fictitious particles of every coarse particle
         // tile the fine lattice, so Eqs. 11 + 16 sum the fine lattice exactly; so do the gain
@@ -132,8 +150,8 @@ mod tests {
             let s = alpha as f64 * 0.01;
             let (re_f, s_f) = (0.02, 0.01);
             let centre = DVec2::ZERO;
-            let mut split = self_number_density(alpha, 2.0);
-            let mut gain = DVec3::new(self_gain(alpha, 2.0), 0.0, self_gain(alpha, 2.0));
+            let mut split = self_number_density(FictitiousLayout::Square, alpha, 2.0);
+            let mut gain = DVec3::new(self_gain(FictitiousLayout::Square, alpha, 2.0), 0.0, self_gain(FictitiousLayout::Square, alpha, 2.0));
             let mut standard = 0.0;
             for ix in -4i32..=4 {
                 for iy in -4i32..=4 {
@@ -141,10 +159,10 @@ mod tests {
                         continue;
                     }
                     let xj = DVec2::new(ix as f64 * s, iy as f64 * s);
-                    let t = pair_term(centre, alpha, xj, alpha, s_f, re_f, DVec2::ZERO, true);
+                    let t = pair_term(centre, (FictitiousLayout::Square, alpha), xj, (FictitiousLayout::Square, alpha), s_f, re_f, DVec2::ZERO, true);
                     split += t.w;
                     gain += t.b;
-                    standard += pair_term(centre, 1, xj, 1, s, 2.0 * s, DVec2::ZERO, false).w;
+                    standard += pair_term(centre, (FictitiousLayout::Square, 1), xj, (FictitiousLayout::Square, 1), s, 2.0 * s, DVec2::ZERO, false).w;
                 }
             }
             assert!((standard / n0 - 1.0).abs() < 1e-12, "alpha {alpha}: scenario 1 gives {}", standard / n0);
@@ -270,6 +288,7 @@ mod tests {
                 }
             }
             world.run_system_once(crate::neighbours::bin_particles).unwrap();
+            world.run_system_once(gather_layouts).unwrap();
             world.run_system_once(number_density_mr).unwrap();
             let p = *world.resource::<MpsParams>();
             let (grid, selfs, t, pairs) =
@@ -286,6 +305,7 @@ mod tests {
                 binned: &t.binned_at,
                 role: &t.role,
                 level: &t.level,
+                layout: &t.layout,
                 selfs,
                 scales: route_scales(&p, grid, margin),
             };
@@ -357,6 +377,7 @@ mod tests {
                 }
             }
             world.run_system_once(crate::neighbours::bin_particles).unwrap();
+            world.run_system_once(gather_layouts).unwrap();
             world.run_system_once(number_density_mr).unwrap();
             world.run_system_once(crate::systems::free_surface::free_surface_eq8).unwrap();
             {

@@ -3,23 +3,17 @@
 
 use super::*;
 
-/// Offsets of the `alpha^2` fictitious particles of spacing `s` of a host `alpha s` wide.
-#[inline]
-pub fn fictitious_offsets(alpha: u32, s: f64) -> impl Iterator<Item = DVec2> {
-    let half = 0.5 * alpha as f64;
-    (0..alpha).flat_map(move |ky| (0..alpha).map(move |kx| DVec2::new((kx as f64 + 0.5 - half) * s, (ky as f64 + 0.5 - half) * s)))
+/// The self term of Eq. 16 for a host split into fictitious particles of `layout` (`alpha^2` of
+/// them for the square), with the kernel radius `kernel_ratio` fictitious spacings:
+/// `(1/alpha^2) sum_k sum_{m != k} w`.
+pub fn self_number_density(layout: FictitiousLayout, alpha: u32, kernel_ratio: f64) -> f64 {
+    self_pair_mean(layout, alpha, |r| weight(r.length(), kernel_ratio))
 }
 
-/// The self term of Eq. 16 for a host split into `alpha^2` fictitious particles, with the
-/// kernel radius `kernel_ratio` fictitious spacings: `(1/alpha^2) sum_k sum_{m != k} w`.
-pub fn self_number_density(alpha: u32, kernel_ratio: f64) -> f64 {
-    self_pair_mean(alpha, |r| weight(r.length(), kernel_ratio))
-}
-
-/// `(1/alpha^2) sum_k sum_{m != k} f(r_mk)` over the self pairs of a host split into `alpha^2`
-/// fictitious particles of unit spacing, `r_mk = o_m - o_k`.
-fn self_pair_mean(alpha: u32, f: impl Fn(DVec2) -> f64) -> f64 {
-    let offs: Vec<DVec2> = fictitious_offsets(alpha, 1.0).collect();
+/// `(1/alpha^2) sum_k sum_{m != k} f(r_mk)` over the self pairs of a host split into the
+/// fictitious particles of `layout` of unit spacing, `r_mk = o_m - o_k`.
+fn self_pair_mean(layout: FictitiousLayout, alpha: u32, f: impl Fn(DVec2) -> f64) -> f64 {
+    let offs: Vec<DVec2> = layout.offsets(alpha, 1.0).collect();
     let mut sum = 0.0;
     for (k, a) in offs.iter().enumerate() {
         for (m, b) in offs.iter().enumerate() {
@@ -59,13 +53,23 @@ pub(super) fn outer(r: DVec2, g: DVec2) -> DVec3 {
 }
 
 /// The terms of one pair: reference at `xi` split into `alpha_i^2` (1: not split) fictitious
-/// particles of spacing `s_f`, neighbour at `xj` split into `alpha_j^2`, kernel radius `re_f`;
+/// particles of spacing `s_f` laid out as `layout_i`, neighbour at `xj` split into `alpha_j^2`
+/// as `layout_j`, kernel radius `re_f`;
 /// `ghat = rho0 g`, Pa/m, for the hydrostatic terms `h` and `hm`, or zero when they are not
 /// wanted (then two hosts split alike take a faster route with the same sums); `gain`: whether
 /// to sum the gain tensor `b`.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_f: f64, ghat: DVec2, gain: bool) -> PairTerm {
+pub fn pair_term(
+    xi: DVec2,
+    (layout_i, alpha_i): (FictitiousLayout, u32),
+    xj: DVec2,
+    (layout_j, alpha_j): (FictitiousLayout, u32),
+    s_f: f64,
+    re_f: f64,
+    ghat: DVec2,
+    gain: bool,
+) -> PairTerm {
     if alpha_i == 1 && alpha_j == 1 {
         let r = xj - xi;
         let r2 = r.length_squared();
@@ -74,8 +78,9 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
         return PairTerm { w, g, b: if gain { outer(r, g) } else { DVec3::ZERO }, ..Default::default() };
     }
     let mut t = PairTerm::default();
-    if alpha_i == alpha_j && ghat == DVec2::ZERO {
-        // Both split alike: the alpha^4 fictitious pairs depend only on the difference of
+    let square = layout_i == FictitiousLayout::Square && layout_j == FictitiousLayout::Square;
+    if square && alpha_i == alpha_j && ghat == DVec2::ZERO {
+        // Both split alike on the square lattice: the alpha^4 fictitious pairs depend only on the difference of
         // their offsets, (2 alpha - 1)^2 distinct values with multiplicities
         // (alpha - |dx|)(alpha - |dy|): 9 kernel evaluations instead of 16 for alpha = 2.
         let a = alpha_i as i32;
@@ -100,9 +105,9 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
         return PairTerm { w: t.w * mean, g: t.g * mean, b: t.b * mean, ..Default::default() };
     }
     let hydrostatic = ghat != DVec2::ZERO;
-    for ok in fictitious_offsets(alpha_i, s_f) {
+    for ok in layout_i.offsets(alpha_i, s_f) {
         let xk = xi + ok;
-        for om in fictitious_offsets(alpha_j, s_f) {
+        for om in layout_j.offsets(alpha_j, s_f) {
             let r = xj + om - xk;
             let r2 = r.length_squared();
             if r2 > 0.0 && r2 < re_f * re_f {
@@ -129,26 +134,28 @@ pub fn pair_term(xi: DVec2, alpha_i: u32, xj: DVec2, alpha_j: u32, s_f: f64, re_
 /// multiple of the identity, returned as its diagonal value. In the symmetric form these pairs
 /// add nothing to the gradient directly (their terms cancel), but the missing own fictitious
 /// neighbours leave `2 P_k sum_m g_mk` on each fictitious particle, which carries this gain.
-pub fn self_gain(alpha: u32, kernel_ratio: f64) -> f64 {
-    self_pair_mean(alpha, |r| {
+pub fn self_gain(layout: FictitiousLayout, alpha: u32, kernel_ratio: f64) -> f64 {
+    self_pair_mean(layout, alpha, |r| {
         let r2 = r.length_squared();
         r.x * r.x / r2 * weight(r2.sqrt(), kernel_ratio)
     })
 }
 
-/// Eq. 16's self terms for every possible split ratio, and the kernel ratio.
+/// Eq. 16's self terms for every layout and every possible split ratio, for the kernel ratio.
 #[derive(Resource, Clone, Debug)]
 pub struct SelfTerms {
-    /// `self_n[alpha]`, for alpha up to 16.
-    pub self_n: Vec<f64>,
-    /// `self_b[alpha]`: [`self_gain`], for alpha up to 16.
-    pub self_b: Vec<f64>,
+    /// `self_n[layout][alpha]`, for alpha up to 16.
+    pub self_n: Vec<Vec<f64>>,
+    /// `self_b[layout][alpha]`: [`self_gain`], for alpha up to 16.
+    pub self_b: Vec<Vec<f64>>,
 }
 
 impl SelfTerms {
     /// Self terms for a kernel radius of `kernel_ratio` spacings.
     pub fn new(kernel_ratio: f64) -> Self {
-        let of = |f: fn(u32, f64) -> f64| (0..=16).map(|a| if a < 2 { 0.0 } else { f(a, kernel_ratio) }).collect();
+        let of = |f: fn(FictitiousLayout, u32, f64) -> f64| {
+            FictitiousLayout::ALL.iter().map(|&l| (0..=16).map(|a| if a < 2 { 0.0 } else { f(l, a, kernel_ratio) }).collect()).collect()
+        };
         Self { self_n: of(self_number_density), self_b: of(self_gain) }
     }
 }

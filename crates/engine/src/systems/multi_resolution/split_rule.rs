@@ -25,7 +25,7 @@ impl Scan<'_> {
         // known to be nearer: fully split whatever the exact distance).
         let split_radius = |lj: usize| {
             let sj = p.spacing(lj as u8);
-            (ratio * si).max(ratio * sj + (si - sj) * FRAC_1_SQRT_2)
+            (ratio * si).max(ratio * sj + FictitiousLayout::widest_extent(si, sj))
         };
         let nearest2 = |lj: usize, reach: f64, split_r: f64| {
             let cells = ((reach + margin) / grid.levels[lj].cell).ceil() as u32;
