@@ -1,5 +1,6 @@
 //! Issue 15: a plugin written outside the engine (`crates/example-plugins`), named by a scene,
-//! changes the physics as it says, and a checkpointed run that uses it resumes bit for bit.
+//! changes the physics as it says, and a checkpointed run that uses it resumes bit for bit; a
+//! probe written the same way (`fluid_energy`) reads what hydrostatics says of still water.
 //!
 //! The plugin accelerates the fluid uniformly along +x by `a` on top of gravity `g`. In the
 //! steady state the water is at rest in the tank, so its free surface is normal to the
@@ -11,7 +12,7 @@
 use mrmps_engine::Simulation;
 use mrmps_engine::overrides::{Override, apply};
 use mrmps_engine::scene::Scene;
-use mrmps_example_plugins::ALL;
+use mrmps_example_plugins::{ALL, FluidEnergySeries};
 
 mod common;
 
@@ -96,4 +97,55 @@ fn a_run_with_a_plugin_resumes_bit_for_bit() {
     let mean_u = |rows: &[mrmps_engine::sim::ParticleRow]| rows.iter().map(|r| r.velocity.x).sum::<f64>() / rows.len() as f64;
     println!("mean u after {end} steps: {:.3e} m/s with the plugin, {:.3e} without", mean_u(&a), mean_u(&b));
     assert!(bits(&mut straight) != bits(&mut plain));
+}
+
+#[test]
+fn a_custom_probe_plugin_samples_still_water_as_hydrostatics_says() {
+    // Still water 0.4 m wide and h = 0.2 m deep at rest: its centre of mass sits at h/2 and
+    // its potential energy is rho0 g W h^2 / 2 = 78.48 J/m. Bounds: a quarter spacing
+    // (1.25 mm) on the centre (the weakly compressible water settles by rho0 g h / (rho0 c^2)
+    // = 0.5 % of h, 1 mm at most), 1 % on the energy. The kinetic energy is printed, not
+    // bounded (the particles' jitter, not a settling, makes most of it). Samples
+    // every 0.01 s from t = 0 (the initial schedule takes the first); the last one, taken at the
+    // last step, equals the sums over the particles' components (to round-off).
+    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
+    let set = Override { path: "plugins".into(), value: "[(name: \"fluid_energy\", params: (every_s: 0.01))]".into() };
+    let scene = Scene::from_ron(&apply(&text, &set).unwrap()).unwrap();
+    let mut sim = Simulation::with_plugins(&scene, 2, &ALL).unwrap();
+    // To the step at which the sample of t = 0.2 s is taken (within the probe's 1e-12 s).
+    while sim.time() < 0.2 - 1e-12 {
+        sim.step().unwrap();
+    }
+    let series = sim.world().resource::<FluidEnergySeries>();
+    let times: Vec<f64> = series.samples.iter().map(|s| s.t_s).collect();
+    assert_eq!(times.len(), 21, "{times:?}");
+    assert_eq!(times[0], 0.0);
+    let (h, w, rho_g) = (0.2, 0.4, 1000.0 * 9.81);
+    for s in &series.samples {
+        assert!((s.centre_m.y - h / 2.0).abs() < 0.25 * 0.005, "t = {}: centre {}", s.t_s, s.centre_m);
+        assert!((s.potential_j_m / (rho_g * w * h * h / 2.0) - 1.0).abs() < 0.01, "t = {}: {} J/m", s.t_s, s.potential_j_m);
+    }
+    let most = series.samples.iter().map(|s| s.kinetic_j_m).fold(0.0, f64::max);
+    let last = *series.samples.last().unwrap();
+    assert_eq!(last.t_s, sim.time());
+    let (mut kinetic, mut potential, mut mass, mut moment) = (0.0, 0.0, 0.0, glam::DVec2::ZERO);
+    for r in sim.particle_rows().iter().filter(|r| r.role == mrmps_engine::components::Role::Fluid) {
+        let m = 1000.0 * 0.005 * 0.005;
+        kinetic += 0.5 * m * r.velocity.length_squared();
+        potential += m * 9.81 * r.position.y;
+        mass += m;
+        moment += m * r.position;
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-12);
+    assert!(close(last.kinetic_j_m, kinetic) && close(last.potential_j_m, potential), "{last:?} against {kinetic} and {potential} J/m");
+    assert!((last.centre_m - moment / mass).length() < 1e-12, "{last:?}");
+    println!(
+        "still water at t = {:.2} s: centre of mass ({:.5}, {:.5}) m, potential {:.3} J/m (rho0 g W h^2/2 = {:.3}), kinetic {:.2e} J/m (largest sample {most:.2e})",
+        last.t_s,
+        last.centre_m.x,
+        last.centre_m.y,
+        last.potential_j_m,
+        rho_g * w * h * h / 2.0,
+        last.kinetic_j_m
+    );
 }

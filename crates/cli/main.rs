@@ -1,17 +1,12 @@
-//! `mrmps`: check and run MR-WC-MPS scenes.
+//! `mrmps`: check and run MR-WC-MPS scenes. A thin shell over the `mrmps` library
+//! (crates/cli/lib.rs): the arguments, the plugins the program knows, the exit status.
 //!
 //! Every failure is one line on stderr starting with `error:` and a non-zero exit status:
 //! 2 for bad input (scene or arguments), 1 for a run that had to stop. A run interrupted by
 //! Ctrl-C or SIGTERM prints one `interrupted by ...` line and exits with 130.
 
-mod interrupt;
-mod json;
-mod progress;
-mod run;
-mod viewer;
-mod vtk;
-
 use clap::{Parser, Subcommand};
+use mrmps::{interrupt, run, viewer};
 use mrmps_engine::overrides::Override;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -118,28 +113,28 @@ struct RunArgs {
 impl RunArgs {
     fn options(self, memory: run::MemoryGuard, overrides: Vec<Override>) -> (PathBuf, run::RunOptions) {
         let RunArgs { out, until, threads, rerun, rerun_every, color_by, vtk, force, checkpoint_every } = self;
-        (out, run::RunOptions { until, threads, rerun, rerun_every, color_by, vtk_every: vtk, force, checkpoint_every, memory, overrides })
+        let plugins = PLUGINS.to_vec();
+        let opt = run::RunOptions {
+            until,
+            threads,
+            rerun,
+            rerun_every,
+            color_by,
+            vtk_every: vtk,
+            force,
+            checkpoint_every,
+            memory,
+            overrides,
+            plugins,
+            progress: true,
+        };
+        (out, opt)
     }
 }
 
-/// A failure of the program: what to print and the exit status.
-pub struct Failure {
-    /// One line, printed after `error: `.
-    pub message: String,
-    /// Exit status.
-    pub code: u8,
-}
-
-impl Failure {
-    /// Bad input: exit status 2.
-    pub fn input(message: impl Into<String>) -> Self {
-        Self { message: message.into(), code: 2 }
-    }
-    /// A run that had to stop: exit status 1.
-    pub fn run(message: impl Into<String>) -> Self {
-        Self { message: message.into(), code: 1 }
-    }
-}
+/// The plugins a scene run by `mrmps` may name (`plugins: [(name: ..., params: ...)]`): add
+/// yours here to have the program know it.
+pub static PLUGINS: &[&(dyn mrmps_engine::plugin::Plugin + 'static)] = &mrmps_example_plugins::ALL;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -159,15 +154,15 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Check { scene, set, memory } => run::check(&scene, &set, &memory.guard()),
+        Command::Check { scene, set, memory } => run::check(&scene, &set, &memory.guard(), PLUGINS),
         Command::Run { scene, set, args, memory } => {
             let (out, opt) = args.options(memory.guard(), set);
-            run::run(&scene, &out, &opt)
+            run::run(&scene, &out, &opt).map(|r| println!("{r}"))
         }
         Command::Resume { checkpoint, args } => {
             // The checkpoint's particles were built once already.
             let (out, opt) = args.options(run::MemoryGuard { allow_large: true, limit_gib: None }, Vec::new());
-            run::resume(&checkpoint, &out, &opt)
+            run::resume(&checkpoint, &out, &opt).map(|r| println!("{r}"))
         }
     };
     match result {

@@ -13,9 +13,9 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn new(particles: usize, until: f64) -> Self {
+    pub fn new(particles: usize, until: f64, wanted: bool) -> Self {
         let now = Instant::now();
-        Self { enabled: std::io::stderr().is_terminal(), start: now, last: now, particles, until }
+        Self { enabled: wanted && std::io::stderr().is_terminal(), start: now, last: now, particles, until }
     }
 
     pub fn update(&mut self, time: f64, steps: u64) {

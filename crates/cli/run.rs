@@ -1,4 +1,4 @@
-//! `mrmps check` and `mrmps run`.
+//! `mrmps check`, `mrmps run` and `mrmps resume`, as library calls.
 
 use crate::interrupt::{self, Interrupt};
 use crate::json::{self, Value};
@@ -8,15 +8,13 @@ use mrmps_engine::Simulation;
 use mrmps_engine::build::{self, RoleCounts};
 use mrmps_engine::overrides::Override;
 use mrmps_engine::params::MpsParams;
+use mrmps_engine::plugin::Plugin;
 use mrmps_engine::scene::{Probe, Scene};
 use mrmps_engine::sim::ParticleRow;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The plugins a scene run by `mrmps` may name (`plugins: [(name: ..., params: ...)]`).
-pub static PLUGINS: [&(dyn mrmps_engine::plugin::Plugin + 'static); 1] = mrmps_example_plugins::ALL;
 
 /// The scene of `path` with `overrides`, and its text.
 fn load(path: &Path, overrides: &[Override]) -> Result<(Scene, String), Failure> {
@@ -27,14 +25,15 @@ fn counts_line(c: &RoleCounts) -> String {
     format!("particles: {} (fluid {}, wall {}, ghost {})", c.total(), c.fluid, c.wall, c.ghost)
 }
 
-/// `mrmps check SCENE [--set PATH=VALUE ...]`.
-pub fn check(path: &Path, overrides: &[Override], memory: &MemoryGuard) -> Result<(), Failure> {
+/// `mrmps check SCENE [--set PATH=VALUE ...]`: validates the scene with `overrides` and prints
+/// what it holds; `plugins` are the plugins the scene may name.
+pub fn check(path: &Path, overrides: &[Override], memory: &MemoryGuard, plugins: &[&dyn Plugin]) -> Result<(), Failure> {
     let (scene, _) = load(path, overrides)?;
     check_memory(&scene, memory)?;
     let particles = build::particles(&scene);
     let counts = RoleCounts::of(&particles);
     let p = MpsParams::from_scene(&scene);
-    let plugins = mrmps_engine::plugin::describe_all(&PLUGINS, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    let plugins = mrmps_engine::plugin::describe_all(plugins, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     println!("{}: scene {:?} is valid", path.display(), scene.name);
     for o in overrides {
         println!("override: {o}");
@@ -195,7 +194,9 @@ impl ProbeFiles {
     }
 }
 
-/// What `mrmps run` is asked for besides the scene and the folder.
+/// What a run is asked for besides the scene and the folder. `RunOptions::default()`: to the
+/// scene's end time on every core, no viewer, no VTK, no checkpoints, no plugins, no progress
+/// line.
 pub struct RunOptions {
     /// Simulated end time, s (default: the scene's).
     pub until: Option<f64>,
@@ -218,6 +219,71 @@ pub struct RunOptions {
     /// The scene overrides of `run --set` (empty for `resume`: a checkpoint's scene already
     /// holds its run's); listed in summary.json.
     pub overrides: Vec<Override>,
+    /// The plugins the scene may name (its `plugins` block says which to build); the `mrmps`
+    /// program passes those it is compiled with.
+    pub plugins: Vec<&'static dyn Plugin>,
+    /// Draw a progress line on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            until: None,
+            threads: None,
+            rerun: None,
+            rerun_every: None,
+            color_by: viewer::ColorBy::Pressure,
+            vtk_every: None,
+            force: false,
+            checkpoint_every: None,
+            memory: MemoryGuard { allow_large: false, limit_gib: None },
+            overrides: Vec::new(),
+            plugins: Vec::new(),
+            progress: false,
+        }
+    }
+}
+
+/// What a completed run did (the line `mrmps run` prints at the end, through `Display`).
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// The scene's name.
+    pub scene: String,
+    /// Particles, all roles.
+    pub particles: usize,
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Steps taken (since the start of the run, a resumed one included).
+    pub steps: u64,
+    /// Simulated time reached, s.
+    pub time_s: f64,
+    /// Wall-clock time of the stepping, s.
+    pub wall_s: f64,
+    /// Particle-steps per second of wall-clock time.
+    pub particle_steps_per_s: f64,
+    /// Threads.
+    pub threads: usize,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl std::fmt::Display for RunReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: {} particles ({} fluid), {} steps to t = {:.4} s in {:.1} s: {:.2} M particle-steps/s on {} threads -> {}",
+            self.scene,
+            self.particles,
+            self.fluid,
+            self.steps,
+            self.time_s,
+            self.wall_s,
+            self.particle_steps_per_s / 1e6,
+            self.threads,
+            self.out.display()
+        )
+    }
 }
 
 /// The memory guard: a scene whose particles would need more than the limit is refused before
@@ -266,25 +332,26 @@ fn check_memory(scene: &Scene, guard: &MemoryGuard) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `mrmps run SCENE --out DIR [options]`.
-pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+/// `mrmps run SCENE --out DIR [options]`: runs the scene file at `path` (with
+/// `opt.overrides`) to `opt.until` or its end time, writing every output into `out`.
+pub fn run(path: &Path, out: &Path, opt: &RunOptions) -> Result<RunReport, Failure> {
     let (scene, text) = load(path, &opt.overrides)?;
     // The plugins and their parameters are input: checked before anything is written.
-    mrmps_engine::plugin::describe_all(&PLUGINS, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    mrmps_engine::plugin::describe_all(&opt.plugins, &scene).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     check_memory(&scene, &opt.memory)?;
     let threads = check_options(opt)?;
     prepare_out(out, opt.force)?;
-    let sim = Simulation::with_plugins(&scene, threads, &PLUGINS).map_err(Failure::run)?;
+    let sim = Simulation::with_plugins(&scene, threads, &opt.plugins).map_err(Failure::run)?;
     drive(&scene, &text, sim, out, opt)
 }
 
 /// `mrmps resume CHECKPOINT --out DIR [options]`: continues the run the checkpoint was taken
 /// from, bit for bit; the outputs in DIR start at the checkpoint's time.
-pub fn resume(checkpoint: &Path, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+pub fn resume(checkpoint: &Path, out: &Path, opt: &RunOptions) -> Result<RunReport, Failure> {
     let threads = check_options(opt)?;
     let bytes = fs::read(checkpoint).map_err(|e| Failure::input(format!("{}: cannot read checkpoint: {e}", checkpoint.display())))?;
     let (scene, text, sim) =
-        Simulation::resume_with_plugins(&bytes, threads, &PLUGINS).map_err(|e| Failure::input(format!("{}: {e}", checkpoint.display())))?;
+        Simulation::resume_with_plugins(&bytes, threads, &opt.plugins).map_err(|e| Failure::input(format!("{}: {e}", checkpoint.display())))?;
     prepare_out(out, opt.force)?;
     drive(&scene, &text, sim, out, opt)
 }
@@ -314,7 +381,7 @@ fn check_options(opt: &RunOptions) -> Result<usize, Failure> {
 /// Steps `sim` to the end time, writing every output into `out`. Ctrl-C or SIGTERM stops it
 /// at the end of the current step, with the outputs of that step, a checkpoint and the summary
 /// (`status: "interrupted"`) written, and exit status 130.
-fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: &RunOptions) -> Result<(), Failure> {
+fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: &RunOptions) -> Result<RunReport, Failure> {
     let interrupt = Interrupt::install().map_err(Failure::run)?;
     let until = opt.until.unwrap_or(scene.end_time_s);
     let scene = scene.clone();
@@ -363,7 +430,7 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
     }
     let ck_fail = |e: std::io::Error| Failure::run(format!("cannot write {}: {e}", checkpoint_path.display()));
     let particles = sim.counts().total();
-    let mut progress = Progress::new(particles, until);
+    let mut progress = Progress::new(particles, until, opt.progress);
     let start = Instant::now();
     let mut stopped = None;
     let mut interrupted = None;
@@ -381,7 +448,7 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         }
         if let Err(b) = sim.step() {
             stopped = Some(b.to_string());
-            let good = last_good_step(&mut sim, &snapshot, b.step.saturating_sub(1), out, n0)?;
+            let good = last_good_step(&mut sim, &snapshot, b.step.saturating_sub(1), out, n0, &opt.plugins)?;
             failed = Some(std::mem::replace(&mut sim, good));
             write_atomic(&checkpoint_path, sim.checkpoint(scene_text)).map_err(ck_fail)?;
             break;
@@ -466,19 +533,17 @@ fn drive(scene: &Scene, scene_text: &str, mut sim: Simulation, out: &Path, opt: 
         }
         Status::Completed => {}
     }
-    println!(
-        "{}: {} particles ({} fluid), {} steps to t = {:.4} s in {:.1} s: {:.2} M particle-steps/s on {} threads -> {}",
-        scene.name,
+    Ok(RunReport {
+        scene: scene.name.clone(),
         particles,
-        sim.counts().fluid,
-        sim.steps(),
-        sim.time(),
-        wall,
-        rate / 1e6,
-        sim.threads(),
-        out.display()
-    );
-    Ok(())
+        fluid: sim.counts().fluid,
+        steps: sim.steps(),
+        time_s: sim.time(),
+        wall_s: wall,
+        particle_steps_per_s: rate,
+        threads: sim.threads(),
+        out: out.to_path_buf(),
+    })
 }
 
 /// Steps between the in-memory snapshots of [`drive`]: a snapshot is one copy of the state
@@ -488,10 +553,10 @@ const SNAPSHOT_STEPS: u64 = 200;
 /// After a step that failed the health checks: writes that step's particles to
 /// `failed_step_particles.csv` (for the diagnosis) and returns the run as it was at `good`,
 /// the step before, rebuilt from `snapshot`.
-fn last_good_step(failed: &mut Simulation, snapshot: &[u8], good: u64, out: &Path, n0: f64) -> Result<Simulation, Failure> {
+fn last_good_step(failed: &mut Simulation, snapshot: &[u8], good: u64, out: &Path, n0: f64, plugins: &[&dyn Plugin]) -> Result<Simulation, Failure> {
     write_atomic(&out.join("failed_step_particles.csv"), particles_csv(&failed.particle_rows(), n0))
         .map_err(|e| Failure::run(format!("cannot write failed_step_particles.csv: {e}")))?;
-    Simulation::replay_with_plugins(snapshot, failed.threads(), good, &PLUGINS)
+    Simulation::replay_with_plugins(snapshot, failed.threads(), good, plugins)
         .map_err(|e| Failure::run(format!("cannot rebuild the last good step {good}: {e}")))
 }
 

@@ -21,10 +21,13 @@
 //! - `screenshots [--until S]`: the Rerun viewer and ParaView on the paper dam break at t = S,
 //!   as PNG files in docs/images/ (the README's pictures).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
+//! - `diag TOOL ARGS`: the engine developers' debugging aids (`state_hash`, `run_for`,
+//!   `split_census`, ...; src/diag/mod.rs lists them).
 
 mod bench;
 mod chart;
 mod choices;
+mod diag;
 mod extended_tank;
 mod landslide;
 mod overhead;
@@ -54,7 +57,8 @@ fn main() -> ExitCode {
         Some("report") => report::run(&args[1..]),
         Some("screenshots") => screenshots::run(&args[1..]),
         Some("stress") => stress::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress>"
+        Some("diag") => diag::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | diag TOOL ARGS>"
             .to_string()),
     };
     match result {

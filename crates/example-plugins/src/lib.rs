@@ -1,5 +1,6 @@
-//! Plugins written outside the engine, with its public API only: how to add a force (or a
-//! probe, a body motion) to mrmps without touching the core loop. `mrmps` compiles these in
+//! Plugins written outside the engine, with its public API only: how to add a force
+//! ([`HorizontalAcceleration`]) or a probe ([`FluidEnergy`]) to mrmps without touching the core
+//! loop. `mrmps` compiles these in
 //! ([`ALL`]); a program driving a [`mrmps_engine::Simulation`] passes the ones it wants to
 //! `Simulation::with_plugins`.
 //!
@@ -17,7 +18,7 @@ use mrmps_engine::prelude::*;
 use serde::Deserialize;
 
 /// The plugins of this crate.
-pub static ALL: [&(dyn Plugin + 'static); 1] = [&HorizontalAcceleration];
+pub static ALL: [&(dyn Plugin + 'static); 2] = [&HorizontalAcceleration, &FluidEnergy];
 
 /// A uniform horizontal body force on the fluid: every fluid particle is accelerated by `a`
 /// (m/s^2, along +x) on top of gravity, ramped in from 0 over `ramp_s` as a smoothstep (so
@@ -91,4 +92,95 @@ pub fn horizontal_acceleration(p: Res<HorizontalAccelerationParams>, clock: Res<
             *u += dv;
         }
     }
+}
+
+/// A custom probe: the fluid's kinetic and potential energy and its centre of mass, every
+/// `every_s` of simulated time from `t = 0`, kept in the [`FluidEnergySeries`] resource for
+/// the program driving the simulation to read (`sim.world().resource::<FluidEnergySeries>()`).
+/// Energies are per metre of depth (2D: a particle of spacing `s` has mass `rho0 s^2` per
+/// metre), the potential one `m g y` above `y = 0`.
+///
+/// In a scene: `plugins: [(name: "fluid_energy", params: (every_s: 0.01))]`.
+///
+/// How a probe is written: a system in the `Output` stage that reads the cell-sorted table
+/// (positions and velocities of the step just taken) and writes only its own resource, so that
+/// it needs no order against the engine's probes (two readers of the table do not conflict);
+/// added to the initial schedule as well, so that `t = 0` is sampled.
+pub struct FluidEnergy;
+
+/// [`FluidEnergy`]'s parameters.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidEnergyParams {
+    /// Simulated time between two samples, s.
+    pub every_s: f64,
+}
+
+/// One sample of [`FluidEnergy`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergySample {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// Kinetic energy of the fluid, J per metre of depth.
+    pub kinetic_j_m: f64,
+    /// Potential energy of the fluid above `y = 0`, J per metre of depth.
+    pub potential_j_m: f64,
+    /// Centre of mass of the fluid, m.
+    pub centre_m: DVec2,
+}
+
+/// The samples of [`FluidEnergy`], oldest first.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct FluidEnergySeries {
+    /// Time between samples, s.
+    pub every_s: f64,
+    /// Samples taken.
+    pub samples: Vec<EnergySample>,
+    next_due: f64,
+}
+
+impl Plugin for FluidEnergy {
+    fn name(&self) -> &'static str {
+        "fluid_energy"
+    }
+
+    fn describe(&self, value: &ron::Value) -> Result<String, String> {
+        let p: FluidEnergyParams = params(self.name(), value)?;
+        if !(p.every_s.is_finite() && p.every_s > 0.0) {
+            return Err(format!("every_s must be a time > 0 s (got {})", p.every_s));
+        }
+        Ok(format!("fluid kinetic and potential energy and centre of mass every {} s", p.every_s))
+    }
+
+    fn build(&self, value: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
+        self.describe(value)?;
+        let p: FluidEnergyParams = params(self.name(), value)?;
+        ctx.world.insert_resource(FluidEnergySeries { every_s: p.every_s, ..Default::default() });
+        ctx.initial.add_systems(sample_fluid_energy.in_set(MpsStep::Output));
+        ctx.step.add_systems(sample_fluid_energy.in_set(MpsStep::Output));
+        Ok(())
+    }
+}
+
+/// Takes a [`FluidEnergy`] sample when one is due.
+pub fn sample_fluid_energy(params: Res<MpsParams>, clock: Res<SimClock>, table: Res<ParticleTable>, mut series: ResMut<FluidEnergySeries>) {
+    if clock.time + 1e-12 < series.next_due {
+        return;
+    }
+    let (mut kinetic, mut potential, mut mass, mut moment) = (0.0, 0.0, 0.0, DVec2::ZERO);
+    for i in 0..table.len() {
+        if table.role[i] != Role::Fluid {
+            continue;
+        }
+        let s = params.spacing(table.level[i]);
+        let m = params.rho0 * s * s;
+        kinetic += 0.5 * m * table.vel[i].length_squared();
+        potential -= m * params.gravity.dot(table.pos[i]);
+        mass += m;
+        moment += m * table.pos[i];
+    }
+    let centre_m = if mass > 0.0 { moment / mass } else { DVec2::ZERO };
+    series.samples.push(EnergySample { t_s: clock.time, kinetic_j_m: kinetic, potential_j_m: potential, centre_m });
+    // The next multiple of the interval after now (a long step may skip one).
+    series.next_due = ((clock.time + 1e-12) / series.every_s).floor() * series.every_s + series.every_s;
 }

@@ -11,8 +11,8 @@ use mrmps_engine::components::FictitiousLayout;
 use mrmps_engine::kernel::lattice_constants;
 use mrmps_engine::systems::multi_resolution::pair_term;
 
-fn main() {
-    let ratio: f64 = std::env::args().nth(1).map_or(2.0, |s| s.parse().expect("KERNEL_RATIO"));
+pub fn main(args: &[String]) {
+    let ratio: f64 = args.get(1).map_or(2.0, |s| s.parse().expect("KERNEL_RATIO"));
     let n0 = lattice_constants(ratio).n0;
     let delta = 0.05;
     println!("kernel ratio {ratio}, odd rows slid by {delta} spacings:");

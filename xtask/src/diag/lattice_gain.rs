@@ -12,8 +12,7 @@ use mrmps_engine::kernel::weight;
 use mrmps_engine::neighbours::ParticleTable;
 use mrmps_engine::{Simulation, scene::Scene};
 
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     if args.len() != 4 {
         eprintln!("usage: lattice_gain SCENE TIME LEVEL");
         std::process::exit(2);

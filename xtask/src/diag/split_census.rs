@@ -7,8 +7,7 @@ use mrmps_engine::{
     neighbours::{BLOCK, PairList, ParticleTable},
     scene::Scene,
 };
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let steps: u64 = args[2].parse().unwrap();
     let mut sim = Simulation::new(&scene, 2).unwrap();

@@ -2,8 +2,7 @@
 //! builds or two thread counts bit for bit: `state_hash SCENE STEPS [THREADS]`.
 use mrmps_engine::{Simulation, components::*, scene::Scene};
 use std::hash::{Hash, Hasher};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let steps: u64 = args[2].parse().unwrap();
     let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());

@@ -2,8 +2,7 @@
 //! imbalance |-grad P / rho + g| / g per level near each height band (a debugging aid).
 use bevy_ecs::system::RunSystemOnce;
 use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene, systems::multi_resolution::pressure_gradient_mr};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
     let mut sim = Simulation::new(&scene, 1).unwrap();

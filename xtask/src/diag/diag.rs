@@ -1,7 +1,6 @@
 //! Prints the health numbers of a scene every N steps (a debugging aid).
 use mrmps_engine::{Simulation, scene::Scene};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap();
     let until: f64 = args[2].parse().unwrap();
     let every: u64 = args.get(3).map_or(500, |s| s.parse().unwrap());

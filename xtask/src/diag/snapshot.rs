@@ -3,8 +3,7 @@
 //! `x_m,y_m,role,level,p_pa,n_over_n0,u_m_s,v_m_s`.
 use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene};
 use std::fmt::Write;
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let prefix = &args[2];
     let times: Vec<f64> = args[3..].iter().map(|s| s.parse().unwrap()).collect();

@@ -1,8 +1,7 @@
 //! Prints the fastest fluid particles of a scene at a time (a debugging aid):
 //! `fastest SCENE TIME [COUNT]`.
 use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let until: f64 = args[2].parse().unwrap();
     let count: usize = args.get(3).map_or(15, |s| s.parse().unwrap());

@@ -2,8 +2,7 @@
 //! `run_for SCENE STEPS [THREADS] [FROM_S]`, timing the steps after the first FROM_S seconds
 //! of simulated time (default 0: from the start).
 use mrmps_engine::{Simulation, scene::Scene};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let steps: u64 = args[2].parse().unwrap();
     let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());

@@ -2,8 +2,7 @@
 //! `still_metrics SCENE`: probe error over the last 0.5 s, worst surface level, largest speed
 //! after 1 s.
 use mrmps_engine::{scene::Scene, validation};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     match validation::still_water(&scene, 2) {
         Ok(f) => println!(

@@ -6,8 +6,7 @@ use mrmps_engine::{
     neighbours::{PairList, ParticleTable},
     scene::Scene,
 };
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
+pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
     let until: f64 = args[2].parse().unwrap();
     let every: u64 = args.get(3).map_or(200, |s| s.parse().unwrap());

@@ -1,0 +1,65 @@
+//! `cargo xtask diag <tool> ARGS`: the debugging aids of the engine's development, one
+//! subcommand each (each file's doc comment says its arguments), out of the way of the
+//! learning examples (crates/example-plugins/examples). `args[0]` is the tool's name, its
+//! arguments follow, as a program's would. They print what they measure and panic on bad
+//! input: tools for the engine's developers, not the user's interface (that is `mrmps`).
+//!
+//! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
+//! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps
+//! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
+//!   speeds, particles as CSV, closest host distances between levels, over a run
+//! - `split_census`, `imbalance`, `lattice_gain`, `shear_stiffness`: the multi-resolution
+//!   measurements of docs/method-choices.md
+//! - `still_metrics`, `landslide_series`: the still-water figures and the landslide's slope
+//!   force of any scene file
+
+mod closest;
+mod diag;
+mod fastest;
+mod imbalance;
+mod landslide_series;
+mod lattice_gain;
+mod rows;
+mod run_for;
+mod shear_stiffness;
+mod snapshot;
+mod split_census;
+mod state_hash;
+mod still_metrics;
+
+/// The tools, for the usage line.
+const TOOLS: [&str; 13] = [
+    "closest",
+    "diag",
+    "fastest",
+    "imbalance",
+    "landslide_series",
+    "lattice_gain",
+    "rows",
+    "run_for",
+    "shear_stiffness",
+    "snapshot",
+    "split_census",
+    "state_hash",
+    "still_metrics",
+];
+
+pub fn run(args: &[String]) -> Result<(), String> {
+    match args.first().map(String::as_str) {
+        Some("closest") => closest::main(args),
+        Some("diag") => diag::main(args),
+        Some("fastest") => fastest::main(args),
+        Some("imbalance") => imbalance::main(args),
+        Some("landslide_series") => landslide_series::main(args),
+        Some("lattice_gain") => lattice_gain::main(args),
+        Some("rows") => rows::main(args),
+        Some("run_for") => run_for::main(args),
+        Some("shear_stiffness") => shear_stiffness::main(args),
+        Some("snapshot") => snapshot::main(args),
+        Some("split_census") => split_census::main(args),
+        Some("state_hash") => state_hash::main(args),
+        Some("still_metrics") => still_metrics::main(args),
+        _ => return Err(format!("usage: cargo xtask diag <{}> ARGS (each tool's arguments: xtask/src/diag/TOOL.rs)", TOOLS.join(" | "))),
+    }
+    Ok(())
+}
