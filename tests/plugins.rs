@@ -1,6 +1,8 @@
 //! Issue 15: a plugin written outside the engine (`crates/example-plugins`), named by a scene,
 //! changes the physics as it says, and a checkpointed run that uses it resumes bit for bit; a
-//! probe written the same way (`fluid_energy`) reads what hydrostatics says of still water.
+//! probe written the same way (`fluid_energy`) reads what hydrostatics says of still water;
+//! a motion written the same way (`piston`) moves its body exactly as its kinematics says and
+//! the water at the paddle's face follows it.
 //!
 //! The plugin accelerates the fluid uniformly along +x by `a` on top of gravity `g`. In the
 //! steady state the water is at rest in the tank, so its free surface is normal to the
@@ -148,4 +150,74 @@ fn a_custom_probe_plugin_samples_still_water_as_hydrostatics_says() {
         rho_g * w * h * h / 2.0,
         last.kinetic_j_m
     );
+}
+
+/// A 0.8 m tank, water 0.2 m deep, 1 cm spacing, and a paddle 2 cm thick at its left end
+/// (`motion: External`) that the `piston` plugin moves.
+const PADDLE: &str = r#"Scene(
+    name: "paddle",
+    numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+               sound_speed_m_s: 20.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0, gravity_ramp_s: 0.2),
+    end_time_s: 3.0,
+    tank: (width_m: 0.8, height_m: 0.4),
+    fluid: [(min_m: (0.05, 0.0), max_m: (0.8, 0.2))],
+    bodies: [(name: "paddle", vertices_m: [(0.03, 0.0), (0.05, 0.0), (0.05, 0.33), (0.03, 0.33)], motion: External)],
+    output: (every_s: 0.005),
+    probes: [Gauge(name: "gauge", x_m: 0.4, still_level_m: 0.2)],
+    plugins: [(name: "piston", params: (body: "paddle", stroke_m: 0.02, period_s: 0.8, ramp_s: 0.8))],
+)"#;
+
+#[test]
+fn a_motion_plugin_moves_its_body_exactly_and_the_water_at_its_face_follows_it() {
+    // Bounds: the paddle's particles sit at rest + x(t) with velocity x'(t) (the kinematics,
+    // to round-off). The water cannot pass through the paddle's face: at a piston wave maker
+    // the horizontal velocity of the water at the face equals the paddle's at every depth
+    // (the kinematic condition, exact in linear wave-maker theory). Measured as the mean u of
+    // the fluid particles within 1.5 spacings of the face, below 0.15 m, every 20 steps after
+    // the first 0.2 s: regressed on the paddle's velocity, slope within 20 % of 1 (the
+    // particles nearest the wall stand off it by about a spacing and carry its pressure
+    // noise) and correlation above 0.9. A scene whose External body no plugin moves is an error.
+    use mrmps_engine::components::{Position, Role, Velocity};
+    use mrmps_engine::prelude::Kinematics;
+    use mrmps_engine::systems::rigid_motion::BodyMember;
+    let scene = Scene::from_ron(PADDLE).unwrap();
+    let mut sim = Simulation::with_plugins(&scene, 2, &ALL).unwrap();
+    let kin = mrmps_example_plugins::PistonParams { body: "paddle".into(), stroke_m: 0.02, period_s: 0.8, ramp_s: 0.8 };
+    let (mut pairs, mut checked) = (Vec::new(), 0);
+    while sim.time() < 2.0 - 1e-12 {
+        sim.step().unwrap();
+        if !sim.steps().is_multiple_of(20) {
+            continue;
+        }
+        let (t, world) = (sim.time(), sim.world_mut());
+        let (d, v) = (kin.displacement(t), kin.velocity(t));
+        let mut q = world.query::<(&BodyMember, &Position, &Velocity)>();
+        for (m, x, u) in q.iter(world) {
+            assert!((x.0 - (m.rest + d)).length() < 1e-12 && (u.0 - v).length() < 1e-12, "t = {t}: {x:?} {u:?}");
+            checked += 1;
+        }
+        if t >= 0.2 {
+            let face = 0.05 + d.x;
+            let mut q = world.query::<(&Role, &Position, &Velocity)>();
+            let near: Vec<f64> =
+                q.iter(world).filter(|(r, x, _)| **r == Role::Fluid && x.0.x < face + 0.015 && x.0.y < 0.15).map(|(_, _, u)| u.0.x).collect();
+            if !near.is_empty() {
+                pairs.push((v.x, near.iter().sum::<f64>() / near.len() as f64));
+            }
+        }
+    }
+    let n = pairs.len() as f64;
+    let (mx, my) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+    let (sxx, syy, sxy) =
+        pairs.iter().fold((0.0, 0.0, 0.0), |(a, b, c), p| (a + (p.0 - mx).powi(2), b + (p.1 - my).powi(2), c + (p.0 - mx) * (p.1 - my)));
+    let (slope, corr) = (sxy / sxx, sxy / (sxx * syy).sqrt());
+    println!(
+        "paddle followed its kinematics at {checked} particle-samples; water at its face: u = {slope:.3} U (correlation {corr:.3}) over {} samples",
+        pairs.len()
+    );
+    assert!((slope - 1.0).abs() < 0.2 && corr > 0.9, "slope {slope}, correlation {corr}");
+    let mut bare = Scene::from_ron(PADDLE).unwrap();
+    bare.plugins.clear();
+    let e = Simulation::with_plugins(&bare, 1, &ALL).err().expect("an External body with no plugin was accepted");
+    assert!(e.contains("\"paddle\" has motion External"), "{e}");
 }

@@ -211,8 +211,9 @@ impl Viewer {
             self.rec.log(path.as_str(), &particle_values(g.pressure, g.speed, g.n, g.free_surface)).map_err(rr_err)?;
         }
         self.ids_logged.set(true);
-        for body in &self.scene.bodies {
-            let d = body.motion.kinematics().displacement(t);
+        let bodies = sim.world().resource::<mrmps_engine::systems::rigid_motion::RigidBodies>();
+        for (k, body) in self.scene.bodies.iter().enumerate() {
+            let d = bodies.kinematics(k).displacement(t);
             let mut outline: Vec<(f32, f32)> = body.vertices_m.iter().map(|v| ((v.0 + d.x) as f32, (v.1 + d.y) as f32)).collect();
             outline.push(outline[0]);
             self.rec.log(format!("{WORLD}/bodies/{}", body.name), &rerun::LineStrips2D::new([outline])).map_err(rr_err)?;

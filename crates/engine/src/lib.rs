@@ -42,8 +42,8 @@ pub use sim::Simulation;
 /// What a program that drives a simulation or writes a plugin needs, in one `use`: the
 /// simulation and its scene, overrides and plugins, the stages to add systems to, the state a
 /// system reads and writes each step (the cell-sorted table and the clock), the particle
-/// components and their role, the method's parameters. `crates/example-plugins` is written with
-/// it.
+/// components and their role, the method's parameters, the rigid bodies and their kinematics.
+/// `crates/example-plugins` is written with it.
 pub mod prelude {
     pub use crate::Simulation;
     pub use crate::components::{Level, Position, Pressure, Role, Velocity};
@@ -55,4 +55,5 @@ pub mod prelude {
     pub use crate::schedule::MpsStep;
     pub use crate::sim::ParticleRow;
     pub use crate::systems::gravity::predict_with_gravity;
+    pub use crate::systems::rigid_motion::{Kinematics, RigidBodies};
 }

@@ -94,6 +94,10 @@ impl Simulation {
         let features = Features::of(scene, &params);
         let used: Vec<_> = plugins.iter().map(|(p, used)| (*p, &used.params)).collect();
         let (mut init, mut step) = build_schedules(&mut world, scene, features, &used)?;
+        let unmoved = world.resource::<RigidBodies>().unmoved_external();
+        if !unmoved.is_empty() {
+            return Err(format!("body {:?} has motion External but none of the scene's plugins moves it", unmoved[0]));
+        }
         // Built now, so that a schedule with ambiguous system order is an error here.
         init.initialize(&mut world).map_err(|e| format!("the initial schedule: {}", e.to_string(init.graph(), &world)))?;
         step.initialize(&mut world).map_err(|e| format!("the step schedule: {}", e.to_string(step.graph(), &world)))?;

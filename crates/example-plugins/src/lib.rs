@@ -1,6 +1,6 @@
 //! Plugins written outside the engine, with its public API only: how to add a force
-//! ([`HorizontalAcceleration`]) or a probe ([`FluidEnergy`]) to mrmps without touching the core
-//! loop. `mrmps` compiles these in
+//! ([`HorizontalAcceleration`]), a probe ([`FluidEnergy`]) or a kind of body motion
+//! ([`Piston`]) to mrmps without touching the core loop. `mrmps` compiles these in
 //! ([`ALL`]); a program driving a [`mrmps_engine::Simulation`] passes the ones it wants to
 //! `Simulation::with_plugins`.
 //!
@@ -18,7 +18,7 @@ use mrmps_engine::prelude::*;
 use serde::Deserialize;
 
 /// The plugins of this crate.
-pub static ALL: [&(dyn Plugin + 'static); 2] = [&HorizontalAcceleration, &FluidEnergy];
+pub static ALL: [&(dyn Plugin + 'static); 3] = [&HorizontalAcceleration, &FluidEnergy, &Piston];
 
 /// A uniform horizontal body force on the fluid: every fluid particle is accelerated by `a`
 /// (m/s^2, along +x) on top of gravity, ramped in from 0 over `ramp_s` as a smoothstep (so
@@ -183,4 +183,98 @@ pub fn sample_fluid_energy(params: Res<MpsParams>, clock: Res<SimClock>, table: 
     series.samples.push(EnergySample { t_s: clock.time, kinetic_j_m: kinetic, potential_j_m: potential, centre_m });
     // The next multiple of the interval after now (a long step may skip one).
     series.next_due = ((clock.time + 1e-12) / series.every_s).floor() * series.every_s + series.every_s;
+}
+
+/// A new kind of motion: a piston wave maker. The scene's body `body` (whose motion must be
+/// `External`) moves along x as `x(t) = (stroke_m / 2) r(t) sin(2 pi t / period_s)`, `r` a
+/// smoothstep from 0 to 1 over `ramp_s` (so that the water starts at rest), with the velocity
+/// `x'(t)`; the engine's rigid-motion system puts its particles there every step.
+///
+/// In a scene: a body with `motion: External` and
+/// `plugins: [(name: "piston", params: (body: "paddle", stroke_m: 0.02, period_s: 0.8, ramp_s: 0.8))]`.
+///
+/// How a motion is written: a [`Kinematics`] (displacement and velocity for a time) handed to
+/// the body in `build` with [`RigidBodies::set_kinematics`]; no system of its own.
+pub struct Piston;
+
+/// [`Piston`]'s parameters and its kinematics.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PistonParams {
+    /// The body it moves (its motion `External`).
+    pub body: String,
+    /// Full stroke, m (the body moves `stroke_m / 2` either side of its rest position).
+    pub stroke_m: f64,
+    /// Period, s.
+    pub period_s: f64,
+    /// Time over which the stroke ramps in from 0, s (default 0: at once).
+    #[serde(default)]
+    pub ramp_s: f64,
+}
+
+impl PistonParams {
+    /// The ramp `r(t)` and its derivative, 1/s.
+    fn ramp(&self, t: f64) -> (f64, f64) {
+        if self.ramp_s <= 0.0 || t >= self.ramp_s {
+            return (1.0, 0.0);
+        }
+        let x = (t / self.ramp_s).clamp(0.0, 1.0);
+        (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x) / self.ramp_s)
+    }
+}
+
+impl Kinematics for PistonParams {
+    fn displacement(&self, t: f64) -> DVec2 {
+        let w = std::f64::consts::TAU / self.period_s;
+        DVec2::new(0.5 * self.stroke_m * self.ramp(t).0 * (w * t).sin(), 0.0)
+    }
+
+    fn velocity(&self, t: f64) -> DVec2 {
+        let w = std::f64::consts::TAU / self.period_s;
+        let (r, dr) = self.ramp(t);
+        DVec2::new(0.5 * self.stroke_m * (dr * (w * t).sin() + r * w * (w * t).cos()), 0.0)
+    }
+}
+
+impl Piston {
+    fn read(&self, value: &ron::Value) -> Result<PistonParams, String> {
+        let p: PistonParams = params(self.name(), value)?;
+        for (name, v) in [("stroke_m", p.stroke_m), ("period_s", p.period_s)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be a finite number > 0 (got {v})"));
+            }
+        }
+        if !(p.ramp_s.is_finite() && p.ramp_s >= 0.0) {
+            return Err(format!("ramp_s must be a time >= 0 s (got {})", p.ramp_s));
+        }
+        Ok(p)
+    }
+}
+
+impl Plugin for Piston {
+    fn name(&self) -> &'static str {
+        "piston"
+    }
+
+    fn describe(&self, value: &ron::Value) -> Result<String, String> {
+        let p = self.read(value)?;
+        let speed = 0.5 * p.stroke_m * std::f64::consts::TAU / p.period_s;
+        Ok(format!(
+            "body {:?} moved along x with a {} m stroke every {} s (speed amplitude {speed:.3} m/s), ramped in over {} s",
+            p.body, p.stroke_m, p.period_s, p.ramp_s
+        ))
+    }
+
+    fn build(&self, value: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
+        let p = self.read(value)?;
+        // The weakly compressible method holds for Mach numbers up to about 0.1 (METHOD.md):
+        // a paddle faster than that is refused, as the scene's own bodies are.
+        let speed = 0.5 * p.stroke_m * std::f64::consts::TAU / p.period_s;
+        let c = ctx.scene.numerics.sound_speed_m_s;
+        if speed > 0.1 * c {
+            return Err(format!("the paddle's speed amplitude {speed:.3} m/s is above 0.1 of the sound speed {c} m/s"));
+        }
+        let name = p.body.clone();
+        ctx.world.resource_mut::<RigidBodies>().set_kinematics(&name, std::sync::Arc::new(p))
+    }
 }

@@ -16,7 +16,7 @@ pub fn main(args: &[String]) {
             println!("{b}");
             break;
         }
-        if sim.steps() % every != 0 {
+        if !sim.steps().is_multiple_of(every) {
             continue;
         }
         let l0 = sim.params().l0;

@@ -14,6 +14,7 @@
 //!   force of any scene file
 
 mod closest;
+#[allow(clippy::module_inception, reason = "the tool is called diag, as before")]
 mod diag;
 mod fastest;
 mod imbalance;

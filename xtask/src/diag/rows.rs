@@ -14,7 +14,9 @@ pub fn main(args: &[String]) {
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
     let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
-    let mut rows: std::collections::BTreeMap<(i64, u8), (f64, f64, f64, usize, f64)> = Default::default();
+    // Per (row, level): max |u_x|, max |u_y|, sum of n/n0, count, sum of P / (rho g depth).
+    type Row = (f64, f64, f64, usize, f64);
+    let mut rows: std::collections::BTreeMap<(i64, u8), Row> = Default::default();
     for i in 0..t.len() {
         if t.role[i] != mrmps_engine::components::Role::Fluid {
             continue;

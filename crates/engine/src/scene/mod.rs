@@ -81,9 +81,11 @@ pub struct Numerics {
     pub kernel_ratio: f64,
     /// Free-surface parameter `beta` of Eq. 8, in (0, 1] (the paper uses 0.99).
     pub free_surface_beta: f64,
-    /// Courant number `Cr` of the time step, in (0, 1] (the paper uses 0.5).
+    /// Courant number `Cr` of the time step, in (0, [`MAX_COURANT`]] (the paper uses 0.5).
     pub courant: f64,
-    /// Numerical sound speed `c`, m/s: at least ten times the largest fluid speed.
+    /// Numerical sound speed `c`, m/s: usually ten times the largest fluid speed (Mach 0.1);
+    /// a scene with less than twice `sqrt(2 g H)` (Mach 0.5, `H` the top of the highest fluid
+    /// block) is refused.
     pub sound_speed_m_s: f64,
     /// Gravity, m/s^2, as (x, y).
     pub gravity_m_s2: (f64, f64),
@@ -332,12 +334,17 @@ pub struct Body {
     pub motion: Motion,
 }
 
-/// Prescribed motion of a rigid body. A new kind of motion (a piston, a wave maker) is a new
-/// variant here and in `systems::rigid_motion::Kinematics`; nothing else changes.
+/// Prescribed motion of a rigid body. A new kind of motion (a piston, a wave maker) is either
+/// a plugin that moves an `External` body (`crates/example-plugins`: `piston`), or a new
+/// variant here with its `systems::rigid_motion::Kinematics`.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 pub enum Motion {
     /// Does not move (an obstacle).
     Fixed,
+    /// Moved by a plugin of the scene, which gives the body its kinematics when it is built
+    /// (`RigidBodies::set_kinematics`); its particles are moving walls. A scene with an
+    /// `External` body that none of its plugins moves is an error at `Simulation::new`.
+    External,
     /// The landslide law of the paper's Eq. 17 (after Grilli & Watts 1999).
     Landslide(LandslideMotion),
 }

@@ -250,7 +250,7 @@ impl Scene {
     }
 
     /// Stability and cost of the time stepping. `dt = Cr l0 / max(c, u_max)` follows from the
-    /// Courant number (at most 1, checked above) and the sound speed, so a large `c` only makes
+    /// Courant number (at most [`MAX_COURANT`], checked above) and the sound speed, so a large `c` only makes
     /// the step smaller; what can break a run is a sound speed so low that the water's own
     /// speeds approach it (weak compressibility no longer holds and the pressure waves steepen),
     /// or one so high that the run would take forever. Limits: `c >= 2 sqrt(2 g H)` (Mach 0.5
@@ -267,7 +267,8 @@ impl Scene {
             .bodies
             .iter()
             .map(|b| match b.motion {
-                Motion::Fixed => 0.0,
+                // A plugin's motion: the plugin checks its own speeds.
+                Motion::Fixed | Motion::External => 0.0,
                 Motion::Landslide(m) => m.c1_m_s.max(m.terminal_m_s) * (m.direction.0.hypot(m.direction.1) / -m.direction.1),
             })
             .fold(0.0, f64::max);
@@ -404,7 +405,7 @@ impl Scene {
                 }
             }
             match body.motion {
-                Motion::Fixed => {}
+                Motion::Fixed | Motion::External => {}
                 Motion::Landslide(m) => {
                     let mp = format!("{place}.motion");
                     for (name, val) in [("c1_m_s", m.c1_m_s), ("c2_per_s", m.c2_per_s), ("accel_time_s", m.accel_time_s)] {

@@ -4,16 +4,19 @@
 //!
 //! The kinematics is a small, swappable piece: [`Kinematics`] gives a displacement and a
 //! velocity for a time, and [`Motion`] (the scene's enum) picks one. A piston or a wave maker
-//! is one more implementation and one more variant of `Motion`.
+//! is one more implementation: either a plugin that gives it to a body whose motion is
+//! `External` ([`RigidBodies::set_kinematics`]; `crates/example-plugins`, `piston`), or one
+//! more variant of `Motion`.
 
 use crate::components::{Position, Velocity};
 use crate::params::SimClock;
 use crate::scene::{ConvexPolygon, LandslideMotion, Motion, Scene};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use std::sync::Arc;
 
 /// A body's motion as a function of time since the start.
-pub trait Kinematics {
+pub trait Kinematics: Send + Sync {
     /// Displacement from the rest position at time `t`, m.
     fn displacement(&self, t: f64) -> DVec2;
     /// Velocity at time `t`, m/s.
@@ -62,10 +65,11 @@ impl Kinematics for Still {
 }
 
 impl Motion {
-    /// The kinematics of this motion.
+    /// The kinematics of this motion (`External`: at rest; the plugin that moves the body
+    /// gives its own to [`RigidBodies`], which the engine reads).
     pub fn kinematics(&self) -> &dyn Kinematics {
         match self {
-            Motion::Fixed => &Still,
+            Motion::Fixed | Motion::External => &Still,
             Motion::Landslide(m) => m,
         }
     }
@@ -86,23 +90,63 @@ pub struct BodyMember {
 }
 
 /// The scene's rigid bodies: name and motion.
-#[derive(Resource, Clone, Debug, Default)]
+#[derive(Resource, Clone, Default)]
 pub struct RigidBodies {
     /// In scene order.
     pub bodies: Vec<(String, Motion)>,
     /// Each body's outline at rest (the scene's vertices), for the health guard.
     pub shapes: Vec<ConvexPolygon>,
+    /// The kinematics a plugin gave each `External` body (none for the others).
+    external: Vec<Option<Arc<dyn Kinematics>>>,
+}
+
+impl std::fmt::Debug for RigidBodies {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let moved: Vec<bool> = self.external.iter().map(Option::is_some).collect();
+        f.debug_struct("RigidBodies").field("bodies", &self.bodies).field("moved_by_a_plugin", &moved).finish()
+    }
 }
 
 impl RigidBodies {
     /// The scene's bodies (a validated scene: its outlines are convex).
     pub fn of(scene: &Scene) -> Self {
-        Self { bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect(), shapes: crate::build::polygons(scene) }
+        Self {
+            bodies: scene.bodies.iter().map(|b| (b.name.clone(), b.motion)).collect(),
+            shapes: crate::build::polygons(scene),
+            external: vec![None; scene.bodies.len()],
+        }
+    }
+
+    /// Gives the body named `name`, whose motion must be `External`, its kinematics: what a
+    /// plugin that moves a body calls in its `build`.
+    pub fn set_kinematics(&mut self, name: &str, kinematics: Arc<dyn Kinematics>) -> Result<(), String> {
+        let k = self.bodies.iter().position(|(n, _)| n == name).ok_or_else(|| {
+            let names: Vec<&str> = self.bodies.iter().map(|(n, _)| n.as_str()).collect();
+            format!("no body named {name:?} (bodies: {})", if names.is_empty() { "none".to_string() } else { names.join(", ") })
+        })?;
+        if self.bodies[k].1 != Motion::External {
+            return Err(format!("body {name:?} has motion {:?}; a plugin moves only a body whose motion is External", self.bodies[k].1));
+        }
+        self.external[k] = Some(kinematics);
+        Ok(())
+    }
+
+    /// The names of the `External` bodies no plugin has given a motion.
+    pub fn unmoved_external(&self) -> Vec<&str> {
+        self.bodies.iter().zip(&self.external).filter(|((_, m), k)| *m == Motion::External && k.is_none()).map(|((n, _), _)| n.as_str()).collect()
+    }
+
+    /// The kinematics of body `k`.
+    pub fn kinematics(&self, k: usize) -> &dyn Kinematics {
+        match &self.external[k] {
+            Some(ext) => ext.as_ref(),
+            None => self.bodies[k].1.kinematics(),
+        }
     }
 
     /// Each body's displacement at time `t`, m.
     pub fn displacements(&self, t: f64) -> Vec<DVec2> {
-        self.bodies.iter().map(|(_, m)| m.kinematics().displacement(t)).collect()
+        (0..self.bodies.len()).map(|k| self.kinematics(k).displacement(t)).collect()
     }
 
     /// The first body (its name) that `p` lies more than `tol` inside, the bodies displaced by
@@ -119,7 +163,8 @@ impl RigidBodies {
 /// advances after this stage) with the body's velocity there.
 pub fn prescribed_motion(clock: Res<SimClock>, bodies: Res<RigidBodies>, mut particles: Query<(&BodyMember, &mut Position, &mut Velocity)>) {
     let t = clock.time + clock.dt;
-    let now: Vec<(DVec2, DVec2)> = bodies.bodies.iter().map(|(_, m)| (m.kinematics().displacement(t), m.kinematics().velocity(t))).collect();
+    let now: Vec<(DVec2, DVec2)> =
+        (0..bodies.bodies.len()).map(|k| (bodies.kinematics(k).displacement(t), bodies.kinematics(k).velocity(t))).collect();
     for (member, mut x, mut u) in particles.iter_mut() {
         let (d, v) = now[member.body as usize];
         x.0 = member.rest + d;
@@ -175,6 +220,7 @@ mod tests {
         let bodies = RigidBodies {
             bodies: vec![("slide".into(), Motion::Landslide(slide))],
             shapes: vec![ConvexPolygon::new(&[(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]).unwrap()],
+            external: vec![None],
         };
         let p = DVec2::new(0.1, 0.1);
         assert_eq!(bodies.inside(p, &bodies.displacements(0.0), 0.05), Some("slide"));
