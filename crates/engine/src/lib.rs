@@ -19,12 +19,12 @@
 //! [`prelude`] holds what a program that drives a simulation or writes a plugin needs.
 
 pub mod build;
-pub mod checkpoint;
+mod checkpoint;
 pub mod components;
-pub mod diagnostics;
+mod diagnostics;
 pub mod kernel;
 pub mod neighbours;
-pub mod operators;
+mod operators;
 pub mod overrides;
 pub mod params;
 pub mod plugin;
@@ -34,9 +34,12 @@ pub mod schedule;
 pub mod sim;
 pub mod systems;
 pub mod terms;
-pub mod timers;
+mod timers;
 pub mod validation;
 
+// Internals not public (the checkpoint format, the guards, the shared sums, the stage clock);
+// what a user reads of them comes out here.
+pub use diagnostics::{Blowup, CRUSHED_N_RATIO, RunExtremes, StepStats};
 pub use sim::Simulation;
 
 /// What a program that drives a simulation or writes a plugin needs, in one `use`: the

@@ -29,9 +29,4 @@ impl StageTimers {
         self.seconds[k] += (now - self.last).as_secs_f64();
         self.last = now;
     }
-
-    /// Total over all stages, s.
-    pub fn total(&self) -> f64 {
-        self.seconds.iter().sum()
-    }
 }
