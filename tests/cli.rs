@@ -523,7 +523,10 @@ fn a_scene_names_a_plugin_compiled_into_mrmps() {
     let o = mrmps(&["run", "scenes/still_water.ron", "--set", &good, "--until", "0.01", "--out", dir.join("out").to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     for (set, says) in [
-        ("plugins=[(name: \"nope\")]".to_string(), &["plugins[0]: unknown plugin \"nope\" (known: horizontal_acceleration, fluid_energy, piston)"][..]),
+        (
+            "plugins=[(name: \"nope\")]".to_string(),
+            &["plugins[0]: unknown plugin \"nope\" (known: horizontal_acceleration, fluid_energy, piston)"][..],
+        ),
         (plugin("(a: 1.0)"), &["plugins[0]", "Unexpected field named `a`"][..]),
         (plugin("(a_m_s2: 1.0, ramp_s: -1.0)"), &["plugins[0]", "ramp_s must be a time >= 0 s"][..]),
     ] {

@@ -21,6 +21,9 @@
 //! - `screenshots [--until S]`: the Rerun viewer and ParaView on the paper dam break at t = S,
 //!   as PNG files in docs/images/ (the README's pictures).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
+//! - `pressure [--only still|dam]`: the pressure quality (issue 16): still-water profile against
+//!   hydrostatics, the dam break's wall sensor (noise ratio, peak) and its interior particles
+//!   with zero pressure at 0.3 s.
 //! - `diag TOOL ARGS`: the engine developers' debugging aids (`state_hash`, `run_for`,
 //!   `split_census`, ...; src/diag/mod.rs lists them).
 
@@ -31,6 +34,7 @@ mod diag;
 mod extended_tank;
 mod landslide;
 mod overhead;
+mod pressure;
 mod report;
 mod screenshots;
 mod stress;
@@ -58,7 +62,8 @@ fn main() -> ExitCode {
         Some("screenshots") => screenshots::run(&args[1..]),
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | diag TOOL ARGS>"
+        Some("pressure") => pressure::run(&args[1..]),
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {

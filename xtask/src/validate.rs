@@ -1,7 +1,7 @@
 //! `cargo xtask validate`: the dam-break front against the published experiments.
 
 use mrmps_engine::scene::Scene;
-use mrmps_engine::validation::{first_probe_series, front_dimensionless, interpolate, read_xy_csv, rms_against};
+use mrmps_engine::validation::{best_time_shift, first_probe_series, front_dimensionless, interpolate, read_xy_csv, rms_against};
 use std::fmt::Write as _;
 
 /// Water column width `a`, m (METHOD.md sec. 3).
@@ -40,8 +40,16 @@ pub fn run(_args: &[String]) -> Result<(), String> {
     let ko = read("koshizuka_oka_1996_front_experiment.csv")?;
     println!("dam break surge front, RMS of Z = x/a over the data points with T <= {T_MAX}");
     println!(
-        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22}",
-        "l0 [mm]", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "Z lead on M&M, T>=0.8"
+        "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22} {:>22} {:>22}",
+        "l0 [mm]",
+        "particles",
+        "steps",
+        "wall [s]",
+        "RMS vs M&M",
+        "RMS vs K&O",
+        "Z lead on M&M, T>=0.8",
+        "M&M: shift, RMS after",
+        "K&O: shift, RMS after"
     );
     // The single-resolution fronts at 2 l0 and l0, which the multi-resolution runs are compared with.
     let mut sr_fronts = Vec::new();
@@ -57,8 +65,12 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let (rm, nm) = rms_against(&zt, &mm, T_MAX)?;
         let (rk, nk) = rms_against(&zt, &ko, T_MAX)?;
         let (lo, hi) = lead_range(&zt, &mm, 0.8);
+        // The experiments' time origin includes the gate's opening: the constant delay that
+        // aligns the simulated front best, and the RMS after it (issue 16).
+        let (sm, am) = best_time_shift(&zt, &mm, T_MAX, 1.0);
+        let (sk, ak) = best_time_shift(&zt, &ko, T_MAX, 1.0);
         println!(
-            "{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2}) {:>13.3} to {:.3}",
+            "{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2}) {:>13.3} to {:.3} {:>14.3}, {:.3} {:>16.3}, {:.3}",
             s.numerics.spacing_m * 1e3,
             particles,
             steps,
@@ -68,7 +80,11 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             rk,
             nk,
             lo,
-            hi
+            hi,
+            sm,
+            am,
+            sk,
+            ak
         );
         if factor == 1.0 {
             let mut csv = String::from("t_s,x_m,T,Z\n");

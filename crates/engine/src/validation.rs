@@ -60,9 +60,42 @@ pub fn rms_against(sim: &[(f64, f64)], data: &[(f64, f64)], t_max: f64) -> Resul
     Ok(((sum / n as f64).sqrt(), n))
 }
 
+/// The constant delay `tau >= 0` (in the units of `T`) that best aligns the simulated series
+/// with the data, `Z_sim(T - tau)` against `Z_data(T)` over the data points with `T <= t_max`,
+/// and the RMS at it: `(tau, rms)`. The experiments' time origin includes the opening of the
+/// gate, which a simulation started from an instant release does not have, so the data lag
+/// by about a constant. Scanned from 0 to `max_tau` in steps of `max_tau / 1000`; points whose
+/// shifted time falls before the simulated series starts are left out of that shift's RMS.
+pub fn best_time_shift(sim: &[(f64, f64)], data: &[(f64, f64)], t_max: f64, max_tau: f64) -> (f64, f64) {
+    let mut best = (0.0, f64::INFINITY);
+    for k in 0..=1000 {
+        let tau = max_tau * k as f64 / 1000.0;
+        let d: Vec<f64> = data.iter().filter(|(t, _)| *t <= t_max).filter_map(|&(t, z)| interpolate(sim, t - tau).map(|s| (s - z).powi(2))).collect();
+        if d.is_empty() {
+            continue;
+        }
+        let rms = (d.iter().sum::<f64>() / d.len() as f64).sqrt();
+        if rms < best.1 {
+            best = (tau, rms);
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_best_time_shift_recovers_a_known_delay() {
+        // A front Z = 1 + T^2 / 4 and "data" of the same law 0.3 later: the shift is 0.3
+        // (within the scan's step, 0.001) and the RMS after it round-off plus the scan step.
+        let sim: Vec<(f64, f64)> = (0..=400).map(|k| k as f64 * 0.01).map(|t| (t, 1.0 + t * t / 4.0)).collect();
+        let data: Vec<(f64, f64)> = (4..=30).map(|k| k as f64 * 0.1).map(|t| (t, 1.0 + (t - 0.3).powi(2) / 4.0)).collect();
+        let (tau, rms) = best_time_shift(&sim, &data, 3.0, 1.0);
+        assert!((tau - 0.3).abs() < 1.5e-3 && rms < 2e-3, "tau {tau}, rms {rms}");
+        assert!(rms_against(&sim, &data, 3.0).unwrap().0 > 0.1);
+    }
 
     #[test]
     fn interpolation_and_rms() {

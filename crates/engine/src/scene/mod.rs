@@ -450,7 +450,8 @@ pub enum Probe {
     Pressure {
         /// File stem.
         name: String,
-        /// The point, m.
+        /// The point, m: inside the tank or on one of its inner faces (a wall sensor sits on
+        /// the face, `x = tank.width_m` for the right wall).
         at_m: (f64, f64),
         /// Averaging radius, m (default: the kernel radius `re`). A pressure gauge in a particle
         /// code reads the particles near it; a wider one reads less of their jitter.

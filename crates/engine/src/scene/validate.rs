@@ -178,7 +178,8 @@ impl Scene {
             }
             names.push(name);
             if let Probe::Pressure { at_m, radius_m, .. } = p {
-                if !(at_m.0 > 0.0 && at_m.0 < t.width_m && at_m.1 > 0.0 && at_m.1 < t.height_m) {
+                // On an inner face counts as inside: a wall sensor sits there.
+                if !(at_m.0 >= 0.0 && at_m.0 <= t.width_m && at_m.1 >= 0.0 && at_m.1 <= t.height_m) {
                     return Err(SceneError::field(format!("{place}.at_m"), format!("{at_m:?} is not inside the tank")));
                 }
                 if let Some(r) = radius_m

@@ -1,0 +1,343 @@
+//! `cargo xtask pressure [--only still|dam]`: how far the pressure field can be trusted
+//! (issue 16), measured on the shipped scenes as they are.
+//!
+//! - **Still water** (`still_water`, `still_water_mr`, `still_water_3level`, to their end time,
+//!   2 s): the fluid in the middle half of the tank, in bands one finest spacing high; the
+//!   band-mean pressure against hydrostatics `rho g (h - y)` (`h` the initial depth, `y` the
+//!   band's mean height), RMS over the bands in % of `rho g h` (the profile), and the same over
+//!   the particles themselves (the scatter about it).
+//! - **Dam break** (`dam_break`, the paper's, to 0.35 s): a `Pressure` probe on the far wall
+//!   3 mm above the floor (at (0.584, 0.003) m, fluid within `re`), sampled every step. The
+//!   noise ratio is the largest raw sample over the largest of its 5 ms moving median (centred
+//!   window); the peak and its time; the same at 0.5 ms sampling (every 0.5 ms from the
+//!   start, as the issue measured it). The series goes to `docs/validation/pressure_wall.csv`
+//!   and `.png` (in `rho g H`, `H` = 0.292 m). At t = 0.3 s, the share of interior fluid
+//!   particles with `P = 0`: interior meaning a fluid or wall (any boundary role) particle in
+//!   each of the eight 45-degree sectors around it within 2 `l0`.
+//! - **Impact on a wall** (`dam_break_impact`, Zhou, De Kat & Buchner 1999 / Buchner 2002, to
+//!   T = t sqrt(g/H) = 7.3): sensors P1 and P2 on the right wall, sampled every step, against
+//!   the measured series (`assets/buchner_2002_pressure_p{1,2}.csv`): the first impact's peak
+//!   (T < 4) and the later one (T > 5), raw and 5 ms median, against the measured ones; the RMS
+//!   of the 5 ms median against the data over the measured times; the noise ratio.
+//!   `docs/validation/pressure_impact.png`.
+
+use mrmps_engine::Simulation;
+use mrmps_engine::components::Role;
+use mrmps_engine::overrides::{Override, apply};
+use mrmps_engine::scene::Scene;
+use mrmps_engine::sim::ParticleRow;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// Gravity, m/s^2.
+const G: f64 = 9.81;
+
+pub fn run(args: &[String]) -> Result<(), String> {
+    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
+    if !matches!(only, None | Some("still") | Some("dam") | Some("impact")) {
+        return Err("usage: cargo xtask pressure [--only still|dam|impact]".into());
+    }
+    if only.is_none() || only == Some("still") {
+        still_water()?;
+    }
+    if only.is_none() || only == Some("dam") {
+        dam_break()?;
+    }
+    if only.is_none() || only == Some("impact") {
+        impact()?;
+    }
+    Ok(())
+}
+
+fn load(name: &str) -> Result<(Scene, String), String> {
+    let path = crate::root().join("scenes").join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let scene = Scene::from_ron(&text).map_err(|e| format!("{name}: {e}"))?;
+    Ok((scene, text))
+}
+
+fn still_water() -> Result<(), String> {
+    println!("still water at the end of the run: pressure against rho g (h - y), middle half of the tank");
+    println!(
+        "{:>20} {:>9} {:>7} {:>9} {:>22} {:>24}",
+        "scene", "particles", "t [s]", "wall [s]", "profile RMS [% rho g h]", "particles RMS [% rho g h]"
+    );
+    for name in ["still_water.ron", "still_water_mr.ron", "still_water_3level.ron"] {
+        let (scene, _) = load(name)?;
+        let start = Instant::now();
+        let mut sim = Simulation::new(&scene, 2)?;
+        while sim.time() < scene.end_time_s - 1e-12 {
+            sim.step().map_err(|b| format!("{name}: {b}"))?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let h = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        let width = scene.tank.width_m;
+        let p = sim.params();
+        let rho_g_h = p.rho0 * G * h;
+        let rows = sim.particle_rows();
+        let middle: Vec<&ParticleRow> =
+            rows.iter().filter(|r| r.role == Role::Fluid && (0.25 * width..=0.75 * width).contains(&r.position.x)).collect();
+        let (profile, scatter) = hydrostatic_rms(&middle, h, p.l0, p.rho0 * G);
+        println!(
+            "{:>20} {:>9} {:>7.3} {:>9.1} {:>22.3} {:>24.3}",
+            scene.name,
+            sim.counts().total(),
+            sim.time(),
+            wall,
+            100.0 * profile / rho_g_h,
+            100.0 * scatter / rho_g_h
+        );
+    }
+    Ok(())
+}
+
+/// RMS of the band-mean pressure against `rho_g (h - y)` over bands `band` high, and RMS of
+/// each particle's pressure against it, Pa.
+fn hydrostatic_rms(fluid: &[&ParticleRow], h: f64, band: f64, rho_g: f64) -> (f64, f64) {
+    let mut bands: std::collections::BTreeMap<i64, (f64, f64, usize)> = Default::default();
+    let mut scatter = 0.0;
+    for r in fluid {
+        let y = r.position.y;
+        let e = bands.entry((y / band).floor() as i64).or_insert((0.0, 0.0, 0));
+        e.0 += r.pressure;
+        e.1 += y;
+        e.2 += 1;
+        scatter += (r.pressure - rho_g * (h - y)).powi(2);
+    }
+    let profile: f64 = bands.values().map(|(p, y, n)| (p / *n as f64 - rho_g * (h - y / *n as f64)).powi(2)).sum();
+    ((profile / bands.len() as f64).sqrt(), (scatter / fluid.len() as f64).sqrt())
+}
+
+fn dam_break() -> Result<(), String> {
+    let (_, text) = load("dam_break.ron")?;
+    let mut text = text;
+    for (path, value) in [
+        ("probes", "[SurgeFront(name: \"front\"), Pressure(name: \"wall\", at_m: (0.584, 0.003))]"),
+        // Shorter than any time step: a sample every step.
+        ("output.every_s", "1e-7"),
+    ] {
+        text = apply(&text, &Override { path: path.into(), value: value.into() }).map_err(|e| e.to_string())?;
+    }
+    let scene = Scene::from_ron(&text).map_err(|e| e.to_string())?;
+    let wall_probe = scene.probes.iter().position(|p| p.name() == "wall").expect("set above");
+    let height = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let start = Instant::now();
+    let mut sim = Simulation::new(&scene, 2)?;
+    let rho_g_h = sim.params().rho0 * G * height;
+    let (mut series, mut at_03) = (Vec::new(), None);
+    while sim.time() < 0.35 - 1e-12 {
+        sim.step().map_err(|b| format!("dam_break: {b}"))?;
+        series.extend(sim.drain_probe_samples().into_iter().filter(|s| s.0 == wall_probe && s.2.is_finite()).map(|s| (s.1, s.2)));
+        if at_03.is_none() && sim.time() >= 0.3 - 1e-12 {
+            at_03 = Some((sim.time(), sim.particle_rows()));
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "dam break (paper, {} particles, {} steps to {:.3} s in {wall:.0} s): wall sensor at (0.584, 0.003) m, in rho g H = {rho_g_h:.1} Pa",
+        sim.counts().total(),
+        sim.steps(),
+        sim.time()
+    );
+    let every = noise(&series, 0.005);
+    // The issue's sampling: the first sample at or after each multiple of 0.5 ms.
+    let mut coarse = Vec::new();
+    for &(t, p) in &series {
+        if coarse.last().is_none_or(|&(tl, _): &(f64, f64)| (t / 5e-4 + 1e-9).floor() > (tl / 5e-4 + 1e-9).floor()) {
+            coarse.push((t, p));
+        }
+    }
+    let half_ms = noise(&coarse, 0.005);
+    println!("{:>22} {:>8} {:>14} {:>10} {:>20} {:>12}", "sampling", "samples", "peak [rho g H]", "at t [s]", "median peak [rho g H]", "noise ratio");
+    for (label, n, r) in [("every step", series.len(), every), ("every 0.5 ms", coarse.len(), half_ms)] {
+        println!(
+            "{label:>22} {n:>8} {:>14.2} {:>10.4} {:>20.2} {:>12.2}",
+            r.peak / rho_g_h,
+            r.peak_t,
+            r.median_peak / rho_g_h,
+            r.peak / r.median_peak
+        );
+    }
+    let (t03, rows) = at_03.ok_or("the run did not reach 0.3 s")?;
+    let l0 = sim.params().l0;
+    let (zero, interior, free) = interior_zero_pressure(&rows, l0);
+    println!(
+        "at t = {t03:.4} s: {zero} of {interior} interior fluid particles have P = 0 ({:.1} %; {free} of them flagged free surface)",
+        100.0 * zero as f64 / interior as f64
+    );
+    let dir = crate::root().join("docs/validation");
+    let mut csv = String::from("t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
+    let median = moving_median(&series, 0.005);
+    for (k, &(t, p)) in series.iter().enumerate() {
+        let _ = writeln!(csv, "{t},{p},{},{}", p / rho_g_h, median[k] / rho_g_h);
+    }
+    std::fs::write(dir.join("pressure_wall.csv"), csv).map_err(|e| e.to_string())?;
+    let norm = |v: &[(f64, f64)]| v.iter().map(|&(t, p)| (t, p / rho_g_h)).collect::<Vec<_>>();
+    let med: Vec<(f64, f64)> = series.iter().zip(&median).map(|(&(t, _), &m)| (t, m / rho_g_h)).collect();
+    crate::chart::lines_and_markers(
+        &dir.join("pressure_wall.png"),
+        "Dam break: pressure on the far wall 3 mm above the floor",
+        "t [s]",
+        "P / (rho g H)",
+        &[("every step".to_string(), norm(&series)), ("5 ms moving median".to_string(), med)],
+        &[],
+    )?;
+    println!("wrote docs/validation/pressure_wall.csv and pressure_wall.png");
+    Ok(())
+}
+
+/// The largest sample and its time, and the largest value of the moving median.
+struct Noise {
+    peak: f64,
+    peak_t: f64,
+    median_peak: f64,
+}
+
+fn noise(series: &[(f64, f64)], window: f64) -> Noise {
+    let (peak_t, peak) = series.iter().copied().fold((f64::NAN, f64::NEG_INFINITY), |a, s| if s.1 > a.1 { s } else { a });
+    let median_peak = moving_median(series, window).into_iter().fold(f64::NEG_INFINITY, f64::max);
+    Noise { peak, peak_t, median_peak }
+}
+
+/// The median of the samples within `window / 2` of each sample's time.
+fn moving_median(series: &[(f64, f64)], window: f64) -> Vec<f64> {
+    let (mut lo, mut hi) = (0, 0);
+    let mut out = Vec::with_capacity(series.len());
+    let mut buf = Vec::new();
+    for &(t, _) in series {
+        while series[lo].0 < t - 0.5 * window {
+            lo += 1;
+        }
+        while hi < series.len() && series[hi].0 <= t + 0.5 * window {
+            hi += 1;
+        }
+        buf.clear();
+        buf.extend(series[lo..hi].iter().map(|s| s.1));
+        buf.sort_by(f64::total_cmp);
+        let m = buf.len();
+        out.push(if m % 2 == 1 { buf[m / 2] } else { 0.5 * (buf[m / 2 - 1] + buf[m / 2]) });
+    }
+    out
+}
+
+/// `(interior fluid particles with P = 0, interior fluid particles, of the first those flagged
+/// free surface)`: interior meaning a fluid or boundary particle in each of the eight
+/// 45-degree sectors around it within `2 l0`.
+fn interior_zero_pressure(rows: &[ParticleRow], l0: f64) -> (usize, usize, usize) {
+    let reach = 2.0 * l0;
+    let cell = |p: glam::DVec2| ((p.x / reach).floor() as i64, (p.y / reach).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, r) in rows.iter().enumerate() {
+        grid.entry(cell(r.position)).or_default().push(k);
+    }
+    let (mut zero, mut interior, mut free) = (0, 0, 0);
+    for r in rows.iter().filter(|r| r.role == Role::Fluid) {
+        let (cx, cy) = cell(r.position);
+        let mut sectors = 0u8;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in grid.get(&(cx + dx, cy + dy)).map_or(&[][..], |v| v.as_slice()) {
+                    let d = rows[j].position - r.position;
+                    let d2 = d.length_squared();
+                    if d2 > 0.0 && d2 < reach * reach {
+                        let a = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
+                        sectors |= 1 << ((a / std::f64::consts::FRAC_PI_4) as u32).min(7);
+                    }
+                }
+            }
+        }
+        if sectors == 0xff {
+            interior += 1;
+            if r.pressure == 0.0 {
+                zero += 1;
+                free += usize::from(r.free_surface);
+            }
+        }
+    }
+    (zero, interior, free)
+}
+
+fn impact() -> Result<(), String> {
+    let (_, text) = load("dam_break_impact.ron")?;
+    let text = apply(&text, &Override { path: "output.every_s".into(), value: "1e-7".into() }).map_err(|e| e.to_string())?;
+    let scene = Scene::from_ron(&text).map_err(|e| e.to_string())?;
+    let height = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let time_scale = (G / height).sqrt();
+    let probes: Vec<usize> = ["p1", "p2"].iter().map(|n| scene.probes.iter().position(|p| p.name() == *n).expect("the scene's sensors")).collect();
+    let start = Instant::now();
+    let mut sim = Simulation::new(&scene, 2)?;
+    let rho_g_h = sim.params().rho0 * G * height;
+    let mut series = vec![Vec::new(); probes.len()];
+    while sim.time() < scene.end_time_s - 1e-12 {
+        sim.step().map_err(|b| format!("dam_break_impact: {b}"))?;
+        for (k, t, p) in sim.drain_probe_samples() {
+            if let Some(s) = probes.iter().position(|&q| q == k) {
+                // No fluid near the sensor yet: zero, as a dry gauge reads.
+                series[s].push((t * time_scale, if p.is_finite() { p / rho_g_h } else { 0.0 }));
+            }
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "dam break on a wall (Zhou et al. 1999 / Buchner 2002; {} particles, l0 = H/{:.0}, {} steps to T = {:.2} in {wall:.0} s), pressure in rho g H = {rho_g_h:.0} Pa",
+        sim.counts().total(),
+        height / sim.params().l0,
+        sim.steps(),
+        sim.time() * time_scale
+    );
+    println!(
+        "{:>7} {:>22} {:>26} {:>22} {:>24} {:>16} {:>12}",
+        "sensor",
+        "first peak, exp (T)",
+        "first peak, raw / median",
+        "later peak, exp (T)",
+        "later peak, raw / median",
+        "RMS of median",
+        "noise ratio"
+    );
+    let root = crate::root();
+    let mut lines = Vec::new();
+    let mut markers = Vec::new();
+    for (k, name) in ["P1", "P2"].iter().enumerate() {
+        let file = format!("buchner_2002_pressure_p{}.csv", k + 1);
+        let data =
+            mrmps_engine::validation::read_xy_csv(&std::fs::read_to_string(root.join("assets").join(&file)).map_err(|e| format!("{file}: {e}"))?)?;
+        let s = &series[k];
+        // The moving median over 5 ms of simulated time, in T.
+        let median = moving_median(s, 0.005 * time_scale);
+        let window_peak = |v: &[(f64, f64)], lo: f64, hi: f64| {
+            v.iter().filter(|p| (lo..hi).contains(&p.0)).fold((f64::NAN, f64::NEG_INFINITY), |a, &p| if p.1 > a.1 { p } else { a })
+        };
+        let med: Vec<(f64, f64)> = s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect();
+        let (e1, e2) = (window_peak(&data, 0.0, 4.0), window_peak(&data, 5.0, 99.0));
+        let (r1, r2) = (window_peak(s, 0.0, 4.0), window_peak(s, 5.0, 99.0));
+        let (m1, m2) = (window_peak(&med, 0.0, 4.0), window_peak(&med, 5.0, 99.0));
+        let rms = {
+            let d: Vec<f64> = data.iter().filter_map(|&(t, p)| mrmps_engine::validation::interpolate(&med, t).map(|m| (m - p).powi(2))).collect();
+            (d.iter().sum::<f64>() / d.len().max(1) as f64).sqrt()
+        };
+        let ratio = s.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) / med.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        println!(
+            "{name:>7} {:>14.3} ({:>5.2}) {:>15.3} / {:<8.3} {:>14.3} ({:>5.2}) {:>13.3} / {:<8.3} {rms:>16.3} {ratio:>12.2}",
+            e1.1, e1.0, r1.1, m1.1, e2.1, e2.0, r2.1, m2.1
+        );
+        lines.push((format!("{name}, 5 ms median"), med));
+        markers.push((format!("{name}, Buchner (2002)"), data));
+    }
+    let dir = root.join("docs/validation");
+    let mut csv = String::from("T,p1_over_rho_g_h,p2_over_rho_g_h\n");
+    for (a, b) in series[0].iter().zip(&series[1]) {
+        let _ = writeln!(csv, "{},{},{}", a.0, a.1, b.1);
+    }
+    std::fs::write(dir.join("pressure_impact.csv"), csv).map_err(|e| e.to_string())?;
+    crate::chart::lines_and_markers(
+        &dir.join("pressure_impact.png"),
+        "Dam break on a wall: sensors P1 and P2 against Buchner (2002)",
+        "T = t sqrt(g/H)",
+        "P / (rho g H)",
+        &lines,
+        &markers,
+    )?;
+    println!("wrote docs/validation/pressure_impact.csv and pressure_impact.png");
+    Ok(())
+}
