@@ -1,4 +1,5 @@
-//! `cargo xtask pressure [--only still|dam]`: how far the pressure field can be trusted
+//! `cargo xtask pressure [--only still|dam|impact] [--set PATH=VALUE ...]` (the overrides on
+//! every scene it runs, to measure an option): how far the pressure field can be trusted
 //! (issue 16), measured on the shipped scenes as they are.
 //!
 //! - **Still water** (`still_water`, `still_water_mr`, `still_water_3level`, to their end time,
@@ -35,7 +36,19 @@ const G: f64 = 9.81;
 pub fn run(args: &[String]) -> Result<(), String> {
     let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
     if !matches!(only, None | Some("still") | Some("dam") | Some("impact")) {
-        return Err("usage: cargo xtask pressure [--only still|dam|impact]".into());
+        return Err("usage: cargo xtask pressure [--only still|dam|impact] [--set PATH=VALUE ...]".into());
+    }
+    // Overrides applied to every scene measured (an option on and off, side by side).
+    let sets: Vec<Override> = args
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| *a == "--set")
+        .filter_map(|(k, _)| args.get(k + 1))
+        .map(|v| Override::parse(v))
+        .collect::<Result<_, _>>()?;
+    SETS.set(sets).expect("set once");
+    for o in SETS.get().unwrap() {
+        println!("override on every scene: {o}");
     }
     if only.is_none() || only == Some("still") {
         still_water()?;
@@ -49,9 +62,15 @@ pub fn run(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
+/// The `--set` overrides of the command line.
+static SETS: std::sync::OnceLock<Vec<Override>> = std::sync::OnceLock::new();
+
 fn load(name: &str) -> Result<(Scene, String), String> {
     let path = crate::root().join("scenes").join(name);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    for o in SETS.get().map_or(&[][..], |v| v.as_slice()) {
+        text = apply(&text, o).map_err(|e| format!("{name}: --set {o}: {e}"))?;
+    }
     let scene = Scene::from_ron(&text).map_err(|e| format!("{name}: {e}"))?;
     Ok((scene, text))
 }
@@ -309,6 +328,7 @@ fn impact() -> Result<(), String> {
             v.iter().filter(|p| (lo..hi).contains(&p.0)).fold((f64::NAN, f64::NEG_INFINITY), |a, &p| if p.1 > a.1 { p } else { a })
         };
         let med: Vec<(f64, f64)> = s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect();
+        // P1's two events: the front's impact (T < 4) and the plunging wave falling back (T > 5).
         let (e1, e2) = (window_peak(&data, 0.0, 4.0), window_peak(&data, 5.0, 99.0));
         let (r1, r2) = (window_peak(s, 0.0, 4.0), window_peak(s, 5.0, 99.0));
         let (m1, m2) = (window_peak(&med, 0.0, 4.0), window_peak(&med, 5.0, 99.0));
