@@ -184,6 +184,10 @@ fn dam_break() -> Result<(), String> {
         "at t = {t03:.4} s: {zero} of {interior} interior fluid particles have P = 0 ({:.1} %; {free} of them flagged free surface)",
         100.0 * zero as f64 / interior as f64
     );
+    if !SETS.get().is_none_or(|v| v.is_empty()) {
+        // The files in docs/ are the shipped scene's, as it is.
+        return Ok(());
+    }
     let dir = crate::root().join("docs/validation");
     let mut csv = String::from("t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
     let median = moving_median(&series, 0.005);
@@ -343,6 +347,10 @@ fn impact() -> Result<(), String> {
         );
         lines.push((format!("{name}, 5 ms median"), med));
         markers.push((format!("{name}, Buchner (2002)"), data));
+    }
+    if !SETS.get().is_none_or(|v| v.is_empty()) {
+        // The files in docs/ are the shipped scene's, as it is.
+        return Ok(());
     }
     let dir = root.join("docs/validation");
     let mut csv = String::from("T,p1_over_rho_g_h,p2_over_rho_g_h\n");

@@ -42,8 +42,6 @@ pub struct MpsParams {
     pub nu: f64,
     /// Negative-pressure treatment of the equation of state.
     pub negative_pressure: NegativePressure,
-    /// Smoothing of the pressure after the equation of state.
-    pub pressure_smoothing: crate::scene::PressureSmoothing,
     /// Pair term of the pressure gradient.
     pub pressure_gradient: PressureGradientForm,
     /// Gravity ramp time, s (0: full gravity from the start).
@@ -83,7 +81,6 @@ impl MpsParams {
             rho0: n.density_kg_m3,
             nu: n.kinematic_viscosity_m2_s,
             negative_pressure: n.negative_pressure,
-            pressure_smoothing: n.pressure_smoothing,
             pressure_gradient: n.pressure_gradient,
             gravity_ramp: n.gravity_ramp_s,
             collision: n.collision,

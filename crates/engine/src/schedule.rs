@@ -119,8 +119,6 @@ pub struct Features {
     pub moving_bodies: bool,
     /// The scene has a free-surface profile probe.
     pub profiles: bool,
-    /// The scene smooths the pressure (`PressureSmoothing::Shepard`).
-    pub pressure_smoothing: bool,
 }
 
 fn chained_stages(schedule: &mut Schedule) {
@@ -157,7 +155,6 @@ impl Features {
             per_level_time_steps: mr && params.time_stepping == TimeStepping::PerLevel,
             moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
             profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
-            pressure_smoothing: params.pressure_smoothing == crate::scene::PressureSmoothing::Shepard,
         }
     }
 }
@@ -223,7 +220,7 @@ mod tests {
 
     /// Every combination of the optional terms.
     fn all_features() -> impl Iterator<Item = Features> {
-        (0..1u32 << 9).map(|m| {
+        (0..1u32 << 8).map(|m| {
             let on = |k: u32| m & (1 << k) != 0;
             Features {
                 viscosity: on(0),
@@ -234,7 +231,6 @@ mod tests {
                 per_level_time_steps: on(5),
                 moving_bodies: on(6),
                 profiles: on(7),
-                pressure_smoothing: on(8),
             }
         })
     }

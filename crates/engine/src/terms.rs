@@ -34,15 +34,11 @@ pub fn engine_plugins(features: &Features) -> Vec<&'static dyn Plugin> {
     if features.profiles {
         used.push(&Profiles);
     }
-    if features.pressure_smoothing {
-        used.push(&PressureSmoothing);
-    }
     used
 }
 
 /// Every engine plugin (for listings).
-pub static ALL: [&(dyn Plugin + 'static); 7] =
-    [&SingleResolution, &MultiResolution, &Viscosity, &Collision, &RigidMotion, &Profiles, &PressureSmoothing];
+pub static ALL: [&(dyn Plugin + 'static); 6] = [&SingleResolution, &MultiResolution, &Viscosity, &Collision, &RigidMotion, &Profiles];
 
 /// The single-resolution evaluation: number density (Eq. 3) and pressure gradient (Eq. 4)
 /// with the standard kernel. Used by every scene with one resolution level.
@@ -179,30 +175,6 @@ impl Plugin for Profiles {
         // no ambiguity.
         ctx.initial.add_systems(sample_profiles.in_set(MpsStep::Output).after(sample_probes));
         ctx.step.add_systems(sample_profiles.in_set(MpsStep::Output).after(sample_probes));
-        Ok(())
-    }
-}
-
-/// Shepard smoothing of the pressure after the equation of state
-/// ([`crate::systems::pressure_smoothing`]), when the scene asks for it.
-pub struct PressureSmoothing;
-
-impl Plugin for PressureSmoothing {
-    fn name(&self) -> &'static str {
-        "pressure_smoothing"
-    }
-    fn describe(&self, _: &ron::Value) -> Result<String, String> {
-        Ok("Shepard average of the pressure over each particle's neighbours, before the gradient".into())
-    }
-    fn build(&self, _: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
-        ctx.world.init_resource::<crate::systems::pressure_smoothing::SmoothedPressure>();
-        let smooth = || {
-            crate::systems::pressure_smoothing::smooth_pressure_shepard
-                .in_set(MpsStep::EquationOfState)
-                .after(crate::systems::equation_of_state::equation_of_state_eq7)
-        };
-        ctx.initial.add_systems(smooth());
-        ctx.step.add_systems(smooth());
         Ok(())
     }
 }

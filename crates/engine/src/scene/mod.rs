@@ -97,10 +97,6 @@ pub struct Numerics {
     /// What the equation of state does with `n* < n0` (default `Clamp`).
     #[serde(default)]
     pub negative_pressure: NegativePressure,
-    /// Smoothing of the pressure after the equation of state (default `None`, the paper's;
-    /// issue 16, docs/method-choices.md).
-    #[serde(default)]
-    pub pressure_smoothing: PressureSmoothing,
     /// Form of the pressure gradient (default `Symmetric`; see docs/method-choices.md).
     #[serde(default)]
     pub pressure_gradient: PressureGradientForm,
@@ -226,20 +222,6 @@ pub struct Collision {
     pub distance_ratio: f64,
     /// Coefficient of restitution, in [0, 1] (MPS codes use 0.2).
     pub restitution: f64,
-}
-
-/// Smoothing of the pressure field after the equation of state (not in the paper).
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-pub enum PressureSmoothing {
-    /// The pressure of Eq. 7 as it is (the paper).
-    #[default]
-    None,
-    /// Every fluid and wall particle off the free surface takes the Shepard average of its
-    /// own and its neighbours' pressures, `sum w P / sum w` over itself (weight `w(l0)`, a
-    /// nearest lattice neighbour's) and its pressured neighbours within `re` (weights of the
-    /// step's pair list; free-surface neighbours count with their `P = 0`, ghosts not), before
-    /// the pressure gradient (`systems::pressure_smoothing`).
-    Shepard,
 }
 
 /// Treatment of the negative pressures that Eq. 7 gives where `n* < n0`.

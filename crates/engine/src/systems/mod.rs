@@ -9,6 +9,5 @@ pub mod multi_resolution;
 pub mod number_density;
 pub mod per_level;
 pub mod pressure_gradient;
-pub mod pressure_smoothing;
 pub mod rigid_motion;
 pub mod viscosity;
