@@ -12,18 +12,22 @@ struct Timing {
     particles: usize,
     wall: f64,
     stages: Vec<(&'static str, f64)>,
+    /// Seconds copying components to the table and back (parts of two stages).
+    ecs: (f64, f64),
 }
 
 /// Steps `sim` while `more(sim)` and times those steps (wall time and the stage timers' growth).
 fn timed(sim: &mut Simulation, more: impl Fn(&Simulation) -> bool) -> std::result::Result<Timing, String> {
-    let (before, first) = (sim.stage_seconds(), sim.steps());
+    let (before, first, ecs_before) = (sim.stage_seconds(), sim.steps(), sim.ecs_copy_seconds());
     let start = Instant::now();
     while more(sim) {
         sim.step().map_err(|b| b.to_string())?;
     }
     let wall = start.elapsed().as_secs_f64();
     let stages = sim.stage_seconds().iter().zip(before).map(|((s, t), (_, b))| (s.name(), t - b)).collect();
-    Ok(Timing { threads: sim.threads(), steps: sim.steps() - first, particles: sim.counts().total(), wall, stages })
+    let ecs_now = sim.ecs_copy_seconds();
+    let ecs = (ecs_now.0 - ecs_before.0, ecs_now.1 - ecs_before.1);
+    Ok(Timing { threads: sim.threads(), steps: sim.steps() - first, particles: sim.counts().total(), wall, stages, ecs })
 }
 
 /// `steps` steps of `scene` on `threads` threads, after 50 warm-up steps (so that allocations and
@@ -180,5 +184,13 @@ pub fn run(args: &[String]) -> std::result::Result<(), String> {
         let t2 = results[1].stages[k].1;
         println!("{:>20} {:>11.1}% {:>11.1}%", name, 100.0 * t1 / tot[0], 100.0 * t2 / tot[1]);
     }
+    // Issue 17's figures: the stages that are (partly) serial, and the copies between the
+    // components and the table within them.
+    let share = |r: &Timing, k: usize, f: &dyn Fn(&Timing) -> f64| 100.0 * f(r) / tot[k];
+    let serial =
+        |r: &Timing| r.stages.iter().filter(|(n, _)| matches!(*n, "neighbour_search" | "correction" | "diagnostics")).map(|(_, t)| t).sum::<f64>();
+    println!("{:>20} {:>11.1}% {:>11.1}%", "search+corr.+diag.", share(&results[0], 0, &serial), share(&results[1], 1, &serial));
+    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy in", share(&results[0], 0, &|r| r.ecs.0), share(&results[1], 1, &|r| r.ecs.0));
+    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy out", share(&results[0], 0, &|r| r.ecs.1), share(&results[1], 1, &|r| r.ecs.1));
     Ok(())
 }

@@ -90,6 +90,7 @@ impl Simulation {
         world.init_resource::<RunExtremes>();
         world.init_resource::<Health>();
         world.init_resource::<StageTimers>();
+        world.init_resource::<crate::timers::EcsCopyTimes>();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start {threads} threads: {e}"))?;
         let features = Features::of(scene, &params);
         let used: Vec<_> = plugins.iter().map(|(p, used)| (*p, &used.params)).collect();
@@ -144,6 +145,14 @@ impl Simulation {
     pub fn stage_seconds(&self) -> Vec<(MpsStep, f64)> {
         let t = self.world.resource::<StageTimers>();
         MpsStep::ALL.iter().copied().zip(t.seconds.iter().copied()).collect()
+    }
+
+    /// Seconds spent copying between the components and the cell-sorted table so far, in and
+    /// out (parts of the neighbour-search and correction stages: the cost of keeping the
+    /// particles as entities).
+    pub fn ecs_copy_seconds(&self) -> (f64, f64) {
+        let t = self.world.resource::<crate::timers::EcsCopyTimes>();
+        (t.copy_in_s, t.copy_out_s)
     }
 
     /// Health numbers of the last step.

@@ -30,3 +30,16 @@ impl StageTimers {
         self.last = now;
     }
 }
+
+/// Wall time of the copies between the particles' components and the cell-sorted table, s,
+/// summed over the run: what keeping the particles as entities costs (the "ECS tax"). Part of
+/// the neighbour-search stage (`copy_in_s`, reading the components in
+/// [`crate::neighbours::bin_particles`]) and of the correction stage (`copy_out_s`,
+/// [`crate::systems::correction::write_back`]).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct EcsCopyTimes {
+    /// Components to the table, s.
+    pub copy_in_s: f64,
+    /// Table to the components, s.
+    pub copy_out_s: f64,
+}

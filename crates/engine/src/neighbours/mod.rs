@@ -116,11 +116,13 @@ pub fn bin_particles(
     mut table: ResMut<ParticleTable>,
     mut grid: ResMut<CellGrid>,
     mut scratch: ResMut<SortScratch>,
+    mut ecs: ResMut<crate::timers::EcsCopyTimes>,
 ) {
     // Deref the resources once: every `ResMut` deref marks it changed, which in these loops
     // cost as much as the loops themselves.
     let s = &mut *scratch;
     let grid = &mut *grid;
+    let copy_start = std::time::Instant::now();
     s.entity.clear();
     s.role.clear();
     s.level.clear();
@@ -134,6 +136,7 @@ pub fn bin_particles(
         s.pos.push(p.0);
         s.vel.push(v.0);
     }
+    ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     grid.fit(&s.level, &s.pos);
     for (l, p) in s.level.iter().zip(&s.pos) {
         s.key.push(grid.index_in(*l as usize, *p));

@@ -27,14 +27,18 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 pub fn write_back(
     table: Res<ParticleTable>,
     mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
+    mut ecs: ResMut<crate::timers::EcsCopyTimes>,
 ) {
+    let start = std::time::Instant::now();
     type Row<'a> = (Mut<'a, Position>, Mut<'a, Velocity>, Mut<'a, Pressure>, Mut<'a, NumberDensity>, Mut<'a, FreeSurface>);
+    // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
+    // setting five ticks per particle cost about as much as the copy itself.
     let copy = |s: usize, (mut x, mut u, mut p, mut n, mut fs): Row| {
-        x.0 = table.pos[s];
-        u.0 = table.vel[s];
-        p.0 = table.p[s];
-        n.0 = table.n[s];
-        fs.0 = table.free_surface[s];
+        x.bypass_change_detection().0 = table.pos[s];
+        u.bypass_change_detection().0 = table.vel[s];
+        p.bypass_change_detection().0 = table.p[s];
+        n.bypass_change_detection().0 = table.n[s];
+        fs.bypass_change_detection().0 = table.free_surface[s];
     };
     let rows = particles.iter_mut().map(|(e, x, u, p, n, fs)| (e, (x, u, p, n, fs)));
     if !walk_in_binning_order(&table.slot_of_query, &table.entity, rows, copy) {
@@ -45,4 +49,5 @@ pub fn write_back(
             }
         }
     }
+    ecs.copy_out_s += start.elapsed().as_secs_f64();
 }
