@@ -194,3 +194,53 @@ pub fn run(args: &[String]) -> std::result::Result<(), String> {
     println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy out", share(&results[0], 0, &|r| r.ecs.1), share(&results[1], 1, &|r| r.ecs.1));
     Ok(())
 }
+
+/// `cargo xtask bench-kernel [--repeat N]`: the number-density pair loop alone (Eq. 3,
+/// `number_density_eq3`, the hottest kernel: it also fills the step's pair list), on the paper
+/// dam break's state after 200 steps, N calls (default 200) on 1 and on 2 threads: the fastest
+/// and the median call and the fastest per particle. A few seconds, so that a change to the
+/// loop is judged at once (the whole step is `bench`). The calls are idempotent (positions do
+/// not move): the number densities after them are checked to equal the first call's, bit for
+/// bit, on either thread count.
+pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
+    use bevy_ecs::system::RunSystemOnce;
+    use mrmps_engine::neighbours::ParticleTable;
+    use mrmps_engine::systems::number_density::number_density_eq3;
+    let mut repeat = 200usize;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--repeat" => repeat = it.next().and_then(|s| s.parse().ok()).filter(|n| *n > 0).ok_or("--repeat takes a number >= 1")?,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    let scene = Scene::load(&crate::root().join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&scene, 2)?;
+    while sim.steps() < 200 {
+        sim.step().map_err(|b| b.to_string())?;
+    }
+    let particles = sim.counts().total();
+    let world = sim.world_mut();
+    // One call first: the table's positions are the step's end ones, not the predicted ones
+    // its number densities were taken at.
+    world.run_system_once(number_density_eq3).map_err(|e| e.to_string())?;
+    let before: Vec<u64> = world.resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect();
+    println!("number_density_eq3 on dam_break (paper resolution, {particles} particles) after 200 steps, {repeat} calls");
+    println!("{:>8} {:>14} {:>14} {:>22}", "threads", "fastest [ms]", "median [ms]", "fastest per particle");
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+        let mut times = Vec::with_capacity(repeat);
+        for _ in 0..repeat {
+            let start = Instant::now();
+            pool.install(|| world.run_system_once(number_density_eq3)).map_err(|e| e.to_string())?;
+            times.push(start.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        println!("{threads:>8} {:>14.3} {:>14.3} {:>19.1} ns", times[0] * 1e3, times[repeat / 2] * 1e3, times[0] / particles as f64 * 1e9);
+    }
+    let after: Vec<u64> = world.resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect();
+    if before != after {
+        return Err("the repeated calls changed the number densities: the kernel is not what the step ran".into());
+    }
+    Ok(())
+}

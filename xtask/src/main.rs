@@ -2,6 +2,8 @@
 //!
 //! - `bench [--steps N]`: the paper-resolution dam break for N steps (default 3000) on 1 and on
 //!   2 threads, side by side in this process: particle-steps per second and the per-stage split.
+//! - `bench-kernel [--repeat N]`: the number-density pair loop alone, N calls on 1 and 2
+//!   threads (seconds; for judging a change to the hottest kernel).
 //! - `bench-mr [--repeat N] [--only TEXT]`: the whole dam break to 0.3 s and the whole
 //!   landslide to 2.5 s, single against multi-resolution (and each MR option), N rounds
 //!   (default 2) in this process: wall times, the better run's ratio MR/SR, stage times.
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("bench") => bench::run(&args[1..]),
         Some("bench-mr") => bench::run_mr(&args[1..]),
+        Some("bench-kernel") => bench::run_kernel(&args[1..]),
         Some("validate") => validate::run(&args[1..]),
         Some("choices") => choices::run(&args[1..]),
         Some("landslide") => landslide::run(&args[1..]),
@@ -63,7 +66,7 @@ fn main() -> ExitCode {
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
         Some("pressure") => pressure::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench-kernel [--repeat N] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {
