@@ -15,7 +15,7 @@ use mrmps_engine::neighbours::ParticleTable;
 
 fn initial_n_is_n0_below_the_surface(name: &str) {
     let scene = common::scene(name);
-    let top = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let top = scene.fluid_top_m();
     // The water's right-hand side, when it is a free surface (the dam break's face).
     let right = scene.fluid.iter().map(|b| b.max_m.0).fold(0.0, f64::max);
     let right = if right < scene.tank.width_m { right } else { f64::INFINITY };

@@ -12,7 +12,7 @@
 //! tank's first sloshing mode, 0.57 s, after the force has ramped in over 0.5 s).
 
 use mrmps_engine::Simulation;
-use mrmps_engine::overrides::{Override, apply};
+use mrmps_engine::overrides::Override;
 use mrmps_engine::scene::Scene;
 use mrmps_example_plugins::{ALL, FluidEnergySeries};
 
@@ -20,14 +20,15 @@ mod common;
 
 const A: f64 = 1.962;
 
-/// The still-water scene with the plugin, and its text.
+/// The still-water scene with `plugins` as its plugins block, and its text.
+fn still_water_with(plugins: &str) -> (Scene, String) {
+    let set = Override { path: "plugins".into(), value: plugins.into() };
+    Scene::load_with(&common::root().join("scenes/still_water.ron"), &[set]).unwrap()
+}
+
+/// The still-water scene with the force plugin, and its text.
 fn scene() -> (Scene, String) {
-    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
-    let set = Override { path: "plugins".into(), value: format!("[(name: \"horizontal_acceleration\", params: (a_m_s2: {A}, ramp_s: 0.5))]") };
-    let text = apply(&text, &set).unwrap();
-    let scene = Scene::from_ron(&text).unwrap();
-    scene.validate().unwrap();
-    (scene, text)
+    still_water_with(&format!("[(name: \"horizontal_acceleration\", params: (a_m_s2: {A}, ramp_s: 0.5))]"))
 }
 
 #[test]
@@ -110,9 +111,7 @@ fn a_custom_probe_plugin_samples_still_water_as_hydrostatics_says() {
     // bounded (the particles' jitter, not a settling, makes most of it). Samples
     // every 0.01 s from t = 0 (the initial schedule takes the first); the last one, taken at the
     // last step, equals the sums over the particles' components (to round-off).
-    let text = std::fs::read_to_string(common::root().join("scenes/still_water.ron")).unwrap();
-    let set = Override { path: "plugins".into(), value: "[(name: \"fluid_energy\", params: (every_s: 0.01))]".into() };
-    let scene = Scene::from_ron(&apply(&text, &set).unwrap()).unwrap();
+    let (scene, _) = still_water_with("[(name: \"fluid_energy\", params: (every_s: 0.01))]");
     let mut sim = Simulation::with_plugins(&scene, 2, &ALL).unwrap();
     // To the step at which the sample of t = 0.2 s is taken (within the probe's 1e-12 s).
     while sim.time() < 0.2 - 1e-12 {

@@ -91,7 +91,7 @@ impl Scales {
     pub fn of(scene: &Scene) -> Self {
         let n = &scene.numerics;
         let g = (n.gravity_m_s2.0.powi(2) + n.gravity_m_s2.1.powi(2)).sqrt();
-        let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        let depth = scene.fluid_top_m();
         Self { pressure_pa: (n.density_kg_m3 * g * depth).max(1e-9), speed_m_s: (2.0 * (g * depth).sqrt()).max(1e-9), g }
     }
 }

@@ -30,7 +30,7 @@ pub fn extended_left(scene: &Scene, dx: f64, level: u8) -> Scene {
     if let Some(slope) = &mut s.tank.slope {
         slope.toe_x_m += dx;
     }
-    let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let depth = scene.fluid_top_m();
     for b in &mut s.fluid {
         b.min_m.0 += dx;
         b.max_m.0 += dx;

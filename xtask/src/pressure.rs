@@ -24,7 +24,7 @@
 
 use mrmps_engine::Simulation;
 use mrmps_engine::components::Role;
-use mrmps_engine::overrides::{Override, apply};
+use mrmps_engine::overrides::Override;
 use mrmps_engine::scene::Scene;
 use mrmps_engine::sim::ParticleRow;
 use std::fmt::Write as _;
@@ -46,50 +46,53 @@ pub fn run(args: &[String]) -> Result<(), String> {
         .filter_map(|(k, _)| args.get(k + 1))
         .map(|v| Override::parse(v))
         .collect::<Result<_, _>>()?;
-    SETS.set(sets).expect("set once");
-    for o in SETS.get().unwrap() {
+    for o in &sets {
         println!("override on every scene: {o}");
     }
     if only.is_none() || only == Some("still") {
-        still_water()?;
+        still_water(&sets)?;
     }
     if only.is_none() || only == Some("dam") {
-        dam_break()?;
+        dam_break(&sets)?;
     }
     if only.is_none() || only == Some("impact") {
-        impact()?;
+        impact(&sets)?;
     }
     Ok(())
 }
 
-/// The `--set` overrides of the command line.
-static SETS: std::sync::OnceLock<Vec<Override>> = std::sync::OnceLock::new();
-
-fn load(name: &str) -> Result<(Scene, String), String> {
-    let path = crate::root().join("scenes").join(name);
-    let mut text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    for o in SETS.get().map_or(&[][..], |v| v.as_slice()) {
-        text = apply(&text, o).map_err(|e| format!("{name}: --set {o}: {e}"))?;
-    }
-    let scene = Scene::from_ron(&text).map_err(|e| format!("{name}: {e}"))?;
-    Ok((scene, text))
+/// The shipped scene `name` with the command line's overrides `sets`, then the measurement's
+/// own `extra` ones (`(path, value)`), parsed and validated once.
+fn load(name: &str, sets: &[Override], extra: &[(&str, &str)]) -> Result<Scene, String> {
+    let extra = extra.iter().map(|(path, value)| Override { path: path.to_string(), value: value.to_string() });
+    let overrides: Vec<Override> = sets.iter().cloned().chain(extra).collect();
+    Scene::load_with(&crate::root().join("scenes").join(name), &overrides).map(|(scene, _)| scene).map_err(|e| e.to_string())
 }
 
-fn still_water() -> Result<(), String> {
+/// The largest sample of `series` (`(t, value)`) and its time, among those with `t` in
+/// `range`: `(t, value)`, `(NaN, -inf)` for none.
+fn peak(series: &[(f64, f64)], range: std::ops::Range<f64>) -> (f64, f64) {
+    series.iter().filter(|p| range.contains(&p.0)).fold((f64::NAN, f64::NEG_INFINITY), |a, &p| if p.1 > a.1 { p } else { a })
+}
+
+/// Over the whole series.
+const ALL_TIMES: std::ops::Range<f64> = f64::NEG_INFINITY..f64::INFINITY;
+
+fn still_water(sets: &[Override]) -> Result<(), String> {
     println!("still water at the end of the run: pressure against rho g (h - y), middle half of the tank");
     println!(
         "{:>20} {:>9} {:>7} {:>9} {:>22} {:>24}",
         "scene", "particles", "t [s]", "wall [s]", "profile RMS [% rho g h]", "particles RMS [% rho g h]"
     );
     for name in ["still_water.ron", "still_water_mr.ron", "still_water_3level.ron"] {
-        let (scene, _) = load(name)?;
+        let scene = load(name, sets, &[])?;
         let start = Instant::now();
         let mut sim = Simulation::new(&scene, 2)?;
         while sim.time() < scene.end_time_s - 1e-12 {
             sim.step().map_err(|b| format!("{name}: {b}"))?;
         }
         let wall = start.elapsed().as_secs_f64();
-        let h = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        let h = scene.fluid_top_m();
         let width = scene.tank.width_m;
         let p = sim.params();
         let rho_g_h = p.rho0 * G * h;
@@ -127,19 +130,18 @@ fn hydrostatic_rms(fluid: &[&ParticleRow], h: f64, band: f64, rho_g: f64) -> (f6
     ((profile / bands.len() as f64).sqrt(), (scatter / fluid.len() as f64).sqrt())
 }
 
-fn dam_break() -> Result<(), String> {
-    let (_, text) = load("dam_break.ron")?;
-    let mut text = text;
-    for (path, value) in [
-        ("probes", "[SurgeFront(name: \"front\"), Pressure(name: \"wall\", at_m: (0.584, 0.003))]"),
-        // Shorter than any time step: a sample every step.
-        ("output.every_s", "1e-7"),
-    ] {
-        text = apply(&text, &Override { path: path.into(), value: value.into() }).map_err(|e| e.to_string())?;
-    }
-    let scene = Scene::from_ron(&text).map_err(|e| e.to_string())?;
+fn dam_break(sets: &[Override]) -> Result<(), String> {
+    let scene = load(
+        "dam_break.ron",
+        sets,
+        &[
+            ("probes", "[SurgeFront(name: \"front\"), Pressure(name: \"wall\", at_m: (0.584, 0.003))]"),
+            // Shorter than any time step: a sample every step.
+            ("output.every_s", "1e-7"),
+        ],
+    )?;
     let wall_probe = scene.probes.iter().position(|p| p.name() == "wall").expect("set above");
-    let height = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let height = scene.fluid_top_m();
     let start = Instant::now();
     let mut sim = Simulation::new(&scene, 2)?;
     let rho_g_h = sim.params().rho0 * G * height;
@@ -158,7 +160,8 @@ fn dam_break() -> Result<(), String> {
         sim.steps(),
         sim.time()
     );
-    let every = noise(&series, 0.005);
+    let median = moving_median(&series, 0.005);
+    let every = noise(&series, &median);
     // The sampling: the first sample at or after each multiple of 0.5 ms.
     let mut coarse = Vec::new();
     for &(t, p) in &series {
@@ -166,7 +169,7 @@ fn dam_break() -> Result<(), String> {
             coarse.push((t, p));
         }
     }
-    let half_ms = noise(&coarse, 0.005);
+    let half_ms = noise(&coarse, &moving_median(&coarse, 0.005));
     println!("{:>22} {:>8} {:>14} {:>10} {:>20} {:>12}", "sampling", "samples", "peak [rho g H]", "at t [s]", "median peak [rho g H]", "noise ratio");
     for (label, n, r) in [("every step", series.len(), every), ("every 0.5 ms", coarse.len(), half_ms)] {
         println!(
@@ -184,13 +187,12 @@ fn dam_break() -> Result<(), String> {
         "at t = {t03:.4} s: {zero} of {interior} interior fluid particles have P = 0 ({:.1} %; {free} of them flagged free surface)",
         100.0 * zero as f64 / interior as f64
     );
-    if !SETS.get().is_none_or(|v| v.is_empty()) {
+    if !sets.is_empty() {
         // The files in docs/ are the shipped scene's, as it is.
         return Ok(());
     }
     let dir = crate::root().join("docs/validation");
     let mut csv = String::from("t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
-    let median = moving_median(&series, 0.005);
     for (k, &(t, p)) in series.iter().enumerate() {
         let _ = writeln!(csv, "{t},{p},{},{}", p / rho_g_h, median[k] / rho_g_h);
     }
@@ -216,9 +218,10 @@ struct Noise {
     median_peak: f64,
 }
 
-fn noise(series: &[(f64, f64)], window: f64) -> Noise {
-    let (peak_t, peak) = series.iter().copied().fold((f64::NAN, f64::NEG_INFINITY), |a, s| if s.1 > a.1 { s } else { a });
-    let median_peak = moving_median(series, window).into_iter().fold(f64::NEG_INFINITY, f64::max);
+/// Of `series` and its moving `median` (one value per sample).
+fn noise(series: &[(f64, f64)], median: &[f64]) -> Noise {
+    let (peak_t, peak) = peak(series, ALL_TIMES);
+    let median_peak = median.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     Noise { peak, peak_t, median_peak }
 }
 
@@ -280,11 +283,10 @@ fn interior_zero_pressure(rows: &[ParticleRow], l0: f64) -> (usize, usize, usize
     (zero, interior, free)
 }
 
-fn impact() -> Result<(), String> {
-    let (_, text) = load("dam_break_impact.ron")?;
-    let text = apply(&text, &Override { path: "output.every_s".into(), value: "1e-7".into() }).map_err(|e| e.to_string())?;
-    let scene = Scene::from_ron(&text).map_err(|e| e.to_string())?;
-    let height = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+fn impact(sets: &[Override]) -> Result<(), String> {
+    // Shorter than any time step: a sample every step.
+    let scene = load("dam_break_impact.ron", sets, &[("output.every_s", "1e-7")])?;
+    let height = scene.fluid_top_m();
     let time_scale = (G / height).sqrt();
     let probes: Vec<usize> = ["p1", "p2"].iter().map(|n| scene.probes.iter().position(|p| p.name() == *n).expect("the scene's sensors")).collect();
     let start = Instant::now();
@@ -328,19 +330,18 @@ fn impact() -> Result<(), String> {
         let s = &series[k];
         // The moving median over 5 ms of simulated time, in T.
         let median = moving_median(s, 0.005 * time_scale);
-        let window_peak = |v: &[(f64, f64)], lo: f64, hi: f64| {
-            v.iter().filter(|p| (lo..hi).contains(&p.0)).fold((f64::NAN, f64::NEG_INFINITY), |a, &p| if p.1 > a.1 { p } else { a })
-        };
         let med: Vec<(f64, f64)> = s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect();
         // P1's two events: the front's impact (T < 4) and the plunging wave falling back (T > 5).
-        let (e1, e2) = (window_peak(&data, 0.0, 4.0), window_peak(&data, 5.0, 99.0));
-        let (r1, r2) = (window_peak(s, 0.0, 4.0), window_peak(s, 5.0, 99.0));
-        let (m1, m2) = (window_peak(&med, 0.0, 4.0), window_peak(&med, 5.0, 99.0));
+        let (first, later) = (0.0..4.0, 5.0..99.0);
+        let (e1, e2) = (peak(&data, first.clone()), peak(&data, later.clone()));
+        let (r1, r2) = (peak(s, first.clone()), peak(s, later.clone()));
+        let (m1, m2) = (peak(&med, first), peak(&med, later));
         let rms = {
             let d: Vec<f64> = data.iter().filter_map(|&(t, p)| mrmps_engine::validation::interpolate(&med, t).map(|m| (m - p).powi(2))).collect();
             (d.iter().sum::<f64>() / d.len().max(1) as f64).sqrt()
         };
-        let ratio = s.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) / med.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let n = noise(s, &median);
+        let ratio = n.peak / n.median_peak;
         println!(
             "{name:>7} {:>14.3} ({:>5.2}) {:>15.3} / {:<8.3} {:>14.3} ({:>5.2}) {:>13.3} / {:<8.3} {rms:>16.3} {ratio:>12.2}",
             e1.1, e1.0, r1.1, m1.1, e2.1, e2.0, r2.1, m2.1
@@ -348,7 +349,7 @@ fn impact() -> Result<(), String> {
         lines.push((format!("{name}, 5 ms median"), med));
         markers.push((format!("{name}, Buchner (2002)"), data));
     }
-    if !SETS.get().is_none_or(|v| v.is_empty()) {
+    if !sets.is_empty() {
         // The files in docs/ are the shipped scene's, as it is.
         return Ok(());
     }

@@ -107,9 +107,13 @@ pub fn sample_probes(
         };
         ch.pending.push((t, v));
     }
-    // Next multiple of the interval after now (a long step may skip one).
-    let every = probes.every;
-    probes.next_due = ((t + 1e-12) / every).floor() * every + every;
+    probes.next_due = next_sample_time(t, probes.every);
+}
+
+/// The first multiple of `every` after `time`, s (a long step may skip one), with the 1e-12 s
+/// tolerance of the sampling: when a probe sampled at `time` is due next.
+pub fn next_sample_time(time: f64, every: f64) -> f64 {
+    ((time + 1e-12) / every).floor() * every + every
 }
 
 /// Largest right edge (`x + s/2`, `s` the particle's spacing) of the fluid particles in the

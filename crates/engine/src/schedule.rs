@@ -121,11 +121,16 @@ pub struct Features {
     pub profiles: bool,
 }
 
-fn chained_stages(schedule: &mut Schedule) {
-    // The stages run in the order of `MpsStep::ALL`.
+/// The stages run in the order of `MpsStep::ALL`.
+fn ordered_stages(schedule: &mut Schedule) {
     for pair in MpsStep::ALL.windows(2) {
         schedule.configure_sets(pair[0].before(pair[1]));
     }
+}
+
+/// The stages in order, timed.
+fn chained_stages(schedule: &mut Schedule) {
+    ordered_stages(schedule);
     // Timing: one mark before the first stage and one lap after each stage.
     schedule.add_systems((|mut t: ResMut<StageTimers>| t.start()).before(MpsStep::NeighbourSearch));
     for (k, stage) in MpsStep::ALL.iter().enumerate() {
@@ -183,9 +188,7 @@ pub fn core_schedules() -> (Schedule, Schedule) {
     // either schedule the same way.
     let mut init = Schedule::new(MpsInitialSchedule);
     init.set_build_settings(strict());
-    for pair in MpsStep::ALL.windows(2) {
-        init.configure_sets(pair[0].before(pair[1]));
-    }
+    ordered_stages(&mut init);
     init.add_systems(bin_particles.in_set(MpsStep::NeighbourSearch));
     init.add_systems(free_surface::free_surface_eq8.in_set(MpsStep::FreeSurface));
     init.add_systems(equation_of_state::equation_of_state_eq7.in_set(MpsStep::EquationOfState));

@@ -59,7 +59,7 @@ impl Simulation {
             .plugins
             .iter()
             .enumerate()
-            .map(|(k, used)| crate::plugin::find(registry, used).map(|p| (p, used)).map_err(|e| format!("plugins[{k}]: {e}")))
+            .map(|(k, used)| crate::plugin::find(registry, used).map(|p| (p, &used.params)).map_err(|e| format!("plugins[{k}]: {e}")))
             .collect::<Result<Vec<_>, String>>()?;
         let particles = build::fixed_particles(scene);
         let bodies = build::body_particles(scene);
@@ -93,8 +93,7 @@ impl Simulation {
         world.init_resource::<crate::timers::EcsCopyTimes>();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start {threads} threads: {e}"))?;
         let features = Features::of(scene, &params);
-        let used: Vec<_> = plugins.iter().map(|(p, used)| (*p, &used.params)).collect();
-        let (mut init, mut step) = build_schedules(&mut world, scene, features, &used)?;
+        let (mut init, mut step) = build_schedules(&mut world, scene, features, &plugins)?;
         let unmoved = world.resource::<RigidBodies>().unmoved_external();
         if !unmoved.is_empty() {
             return Err(format!("body {:?} has motion External but none of the scene's plugins moves it", unmoved[0]));

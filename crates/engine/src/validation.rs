@@ -347,7 +347,7 @@ impl StillWater {
 
 /// Runs a still-water scene (its first probe a pressure probe) to its end time.
 pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> {
-    let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let depth = scene.fluid_top_m();
     let width = scene.tank.width_m;
     let Some(Probe::Pressure { at_m, .. }) = scene.probes.first() else {
         return Err(format!("{}: the first probe must be a pressure probe", scene.name));

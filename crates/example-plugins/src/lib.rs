@@ -139,22 +139,28 @@ pub struct FluidEnergySeries {
     next_due: f64,
 }
 
+impl FluidEnergy {
+    fn read(&self, value: &ron::Value) -> Result<FluidEnergyParams, String> {
+        let p: FluidEnergyParams = params(self.name(), value)?;
+        if !(p.every_s.is_finite() && p.every_s > 0.0) {
+            return Err(format!("every_s must be a time > 0 s (got {})", p.every_s));
+        }
+        Ok(p)
+    }
+}
+
 impl Plugin for FluidEnergy {
     fn name(&self) -> &'static str {
         "fluid_energy"
     }
 
     fn describe(&self, value: &ron::Value) -> Result<String, String> {
-        let p: FluidEnergyParams = params(self.name(), value)?;
-        if !(p.every_s.is_finite() && p.every_s > 0.0) {
-            return Err(format!("every_s must be a time > 0 s (got {})", p.every_s));
-        }
+        let p = self.read(value)?;
         Ok(format!("fluid kinetic and potential energy and centre of mass every {} s", p.every_s))
     }
 
     fn build(&self, value: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
-        self.describe(value)?;
-        let p: FluidEnergyParams = params(self.name(), value)?;
+        let p = self.read(value)?;
         ctx.world.insert_resource(FluidEnergySeries { every_s: p.every_s, ..Default::default() });
         ctx.initial.add_systems(sample_fluid_energy.in_set(MpsStep::Output));
         ctx.step.add_systems(sample_fluid_energy.in_set(MpsStep::Output));
@@ -181,8 +187,7 @@ pub fn sample_fluid_energy(params: Res<MpsParams>, clock: Res<SimClock>, table: 
     }
     let centre_m = if mass > 0.0 { moment / mass } else { DVec2::ZERO };
     series.samples.push(EnergySample { t_s: clock.time, kinetic_j_m: kinetic, potential_j_m: potential, centre_m });
-    // The next multiple of the interval after now (a long step may skip one).
-    series.next_due = ((clock.time + 1e-12) / series.every_s).floor() * series.every_s + series.every_s;
+    series.next_due = mrmps_engine::probes::next_sample_time(clock.time, series.every_s);
 }
 
 /// A new kind of motion: a piston wave maker. The scene's body `body` (whose motion must be
@@ -213,6 +218,11 @@ pub struct PistonParams {
 }
 
 impl PistonParams {
+    /// The amplitude of the paddle's speed once ramped in, `(stroke_m / 2) 2 pi / period_s`, m/s.
+    pub fn speed_amplitude(&self) -> f64 {
+        0.5 * self.stroke_m * std::f64::consts::TAU / self.period_s
+    }
+
     /// The ramp `r(t)` and its derivative, 1/s.
     fn ramp(&self, t: f64) -> (f64, f64) {
         if self.ramp_s <= 0.0 || t >= self.ramp_s {
@@ -258,7 +268,7 @@ impl Plugin for Piston {
 
     fn describe(&self, value: &ron::Value) -> Result<String, String> {
         let p = self.read(value)?;
-        let speed = 0.5 * p.stroke_m * std::f64::consts::TAU / p.period_s;
+        let speed = p.speed_amplitude();
         Ok(format!(
             "body {:?} moved along x with a {} m stroke every {} s (speed amplitude {speed:.3} m/s), ramped in over {} s",
             p.body, p.stroke_m, p.period_s, p.ramp_s
@@ -269,7 +279,7 @@ impl Plugin for Piston {
         let p = self.read(value)?;
         // The weakly compressible method holds for Mach numbers up to about 0.1 (METHOD.md):
         // a paddle faster than that is refused, as the scene's own bodies are.
-        let speed = 0.5 * p.stroke_m * std::f64::consts::TAU / p.period_s;
+        let speed = p.speed_amplitude();
         let c = ctx.scene.numerics.sound_speed_m_s;
         if speed > 0.1 * c {
             return Err(format!("the paddle's speed amplitude {speed:.3} m/s is above 0.1 of the sound speed {c} m/s"));

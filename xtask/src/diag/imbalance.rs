@@ -4,7 +4,7 @@ use bevy_ecs::system::RunSystemOnce;
 use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene, systems::multi_resolution::pressure_gradient_mr};
 pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
-    let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let depth = scene.fluid_top_m();
     let mut sim = Simulation::new(&scene, 1).unwrap();
     let p = sim.params();
     let w = sim.world_mut();

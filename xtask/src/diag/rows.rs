@@ -13,7 +13,7 @@ pub fn main(args: &[String]) {
     }
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
-    let depth = scene.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+    let depth = scene.fluid_top_m();
     // Per (row, level): max |u_x|, max |u_y|, sum of n/n0, count, sum of P / (rho g depth).
     type Row = (f64, f64, f64, usize, f64);
     let mut rows: std::collections::BTreeMap<(i64, u8), Row> = Default::default();

@@ -635,6 +635,12 @@ impl Scene {
         if level == 0 { Default::default() } else { self.levels[level as usize - 1].layout }
     }
 
+    /// Top of the highest fluid block, m (0 without fluid): the water's depth or column
+    /// height `H` of the shipped scenes.
+    pub fn fluid_top_m(&self) -> f64 {
+        self.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max)
+    }
+
     /// Spacing of `level` over `l0` (1 for level 0).
     pub fn spacing_ratio(&self, level: u8) -> u32 {
         if level == 0 { 1 } else { self.levels[level as usize - 1].spacing_ratio }

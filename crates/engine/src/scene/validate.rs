@@ -263,7 +263,7 @@ impl Scene {
             return Err(SceneError::field("numerics.time_stepping", "PerLevel needs several resolution levels (`levels`)"));
         }
         let g = n.gravity_m_s2.0.hypot(n.gravity_m_s2.1);
-        let h = self.fluid.iter().map(|b| b.max_m.1).fold(0.0, f64::max);
+        let h = self.fluid_top_m();
         let slide = self
             .bodies
             .iter()
