@@ -45,3 +45,18 @@ fn one_and_two_threads_give_the_same_bits_with_per_level_time_steps() {
     let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
     assert_eq!(differing, 0, "per-level time steps: {differing} values differ between 1 and 2 threads");
 }
+
+/// The same with the continuity model (`validation::CONTINUITY_MODEL`), whose carried density
+/// and wall pressures are parallel loops of their own, single and multi-resolution.
+#[test]
+fn one_and_two_threads_give_the_same_bits_with_the_continuity_model() {
+    for name in ["dam_break.ron", "dam_break_mr.ron"] {
+        let (scene, _) =
+            mrmps_engine::scene::Scene::load_with(&common::root().join("scenes").join(name), &mrmps_engine::validation::continuity_overrides())
+                .unwrap();
+        let (a, b) = (state_of(scene.clone(), 1, 150), state_of(scene, 2, 150));
+        assert_eq!(a.len(), b.len());
+        let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        assert_eq!(differing, 0, "{name}, continuity: {differing} values differ between 1 and 2 threads");
+    }
+}

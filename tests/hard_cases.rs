@@ -17,7 +17,13 @@ use mrmps_engine::validation::{hard_dam_break_layouts, hard_run};
 /// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s and
 /// holds it to the hard-case bounds (`validation::HARD_MAX_MACH`, `HARD_MAX_N_RATIO`).
 fn layout(k: usize) {
-    let mut mr = common::scene("dam_break_mr.ron");
+    layout_with(k, &[]);
+}
+
+/// [`layout`] with `overrides` applied to `scenes/dam_break_mr.ron` first.
+fn layout_with(k: usize, overrides: &[mrmps_engine::overrides::Override]) {
+    let (mut mr, _) =
+        mrmps_engine::scene::Scene::load_with(&common::root().join("scenes/dam_break_mr.ron"), overrides).unwrap_or_else(|e| panic!("{e}"));
     mr.numerics.spacing_m *= 2.0;
     // Walls twice the paper's height: the jet up the far wall tops the paper's at about 0.4 s.
     mr.tank.height_m *= 2.0;
@@ -56,4 +62,13 @@ fn coarse_up_to_the_free_surface_completes_past_the_impact() {
 #[test]
 fn coarse_front_carried_into_the_splash_completes_past_the_impact() {
     layout(4);
+}
+
+/// Issue 16: every layout with the continuity model (`validation::CONTINUITY_MODEL`), held to
+/// the same bounds.
+#[test]
+fn every_layout_completes_past_the_impact_with_the_continuity_model() {
+    for k in 0..5 {
+        layout_with(k, &mrmps_engine::validation::continuity_overrides());
+    }
 }

@@ -65,3 +65,17 @@ fn a_resumed_run_with_per_level_time_steps_ends_bitwise_where_the_uninterrupted_
     assert!(text.contains("PerLevel"));
     check_text("dam_break_mr.ron with time_stepping: PerLevel", &text, 121, 240);
 }
+
+/// With the continuity model each particle's carried density is state of its own (checkpoint
+/// version 4): the multi-resolution dam break and the landslide (a moving body, whose wall
+/// particles take the fluid's pressure) resume bit for bit.
+#[test]
+fn a_resumed_run_with_the_continuity_model_ends_bitwise_where_the_uninterrupted_one_ends() {
+    for (name, first, total) in [("dam_break_mr.ron", 120, 240), ("landslide.ron", 300, 760)] {
+        let (_, text) =
+            mrmps_engine::scene::Scene::load_with(&common::root().join("scenes").join(name), &mrmps_engine::validation::continuity_overrides())
+                .unwrap();
+        assert!(text.contains("Continuity"));
+        check_text(&format!("{name}, continuity"), &text, first, total);
+    }
+}

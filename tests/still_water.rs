@@ -60,11 +60,27 @@ fn still_water_with_per_level_time_steps_holds_the_same_bounds() {
     check("still_water_mr.ron with coarse walls, PerLevel", &scene);
 }
 
+/// Issue 16: the continuity model (`validation::CONTINUITY_MODEL`: the carried density, the
+/// corrected gradient on every level, gravity from the start) holds the same bounds in the
+/// three tanks, and the pressure profile of the middle half of the tank at the end is within
+/// 1 % of `rho g h` (RMS of the band means against `rho g (h - y)`; issue 16's bound; the
+/// paper's number-density pressure measures 2.2 %, 3.3 % and 2.6 %, `cargo xtask pressure`).
+#[test]
+fn still_water_with_the_continuity_model_holds_the_bounds_and_a_hydrostatic_profile() {
+    for name in ["still_water.ron", "still_water_mr.ron", "still_water_3level.ron"] {
+        let (scene, _) = mrmps_engine::scene::Scene::load_with(&common::root().join("scenes").join(name), &validation::continuity_overrides())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let f = check(&format!("{name}, continuity"), &scene);
+        println!("{name}, continuity: profile {:.3} % of rho g h, particles {:.3} %", 100.0 * f.profile_rms, 100.0 * f.particle_rms);
+        assert!(f.profile_rms <= 0.01, "{name}: profile {:.3} % of rho g h", 100.0 * f.profile_rms);
+    }
+}
+
 fn still_water(name: &str) {
     check(name, &common::scene(name));
 }
 
-fn check(name: &str, scene: &mrmps_engine::scene::Scene) {
+fn check(name: &str, scene: &mrmps_engine::scene::Scene) -> validation::StillWater {
     let l0 = scene.numerics.spacing_m;
     let f = validation::still_water(scene, 2).unwrap_or_else(|e| panic!("{e}"));
     let err = f.probe_error();
@@ -91,4 +107,5 @@ fn check(name: &str, scene: &mrmps_engine::scene::Scene) {
     let gauge = f.worst_gauge_m.expect("the still-water scenes have wave gauges");
     println!("{name}: wave gauges within {:.2} l0 of the still level", gauge / l0);
     assert!(gauge < l0, "a wave gauge read {:.2} spacings from the still level", gauge / l0);
+    f
 }

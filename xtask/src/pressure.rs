@@ -1,6 +1,8 @@
-//! `cargo xtask pressure [--only still|dam|impact] [--set PATH=VALUE ...]` (the overrides on
-//! every scene it runs, to measure an option): how far the pressure field can be trusted
-//! (issue 16), measured on the shipped scenes as they are.
+//! `cargo xtask pressure [--only still|dam|impact] [--model paper|continuity] [--set PATH=VALUE
+//! ...]` (the overrides on every scene it runs, to measure an option): how far the pressure
+//! field can be trusted (issue 16), measured on the shipped scenes as they are (`paper`: the
+//! number-density pressure of Eq. 7) and with the continuity density ([`CONTINUITY`]: the
+//! scene overrides that switch it on), side by side.
 //!
 //! - **Still water** (`still_water`, `still_water_mr`, `still_water_3level`, to their end time,
 //!   2 s): the fluid in the middle half of the tank, in bands one finest spacing high; the
@@ -33,10 +35,46 @@ use std::time::Instant;
 /// Gravity, m/s^2.
 const G: f64 = 9.81;
 
+/// The overrides of the `continuity` model (how they were chosen: docs/method-choices.md).
+pub use mrmps_engine::validation::CONTINUITY_MODEL as CONTINUITY;
+
+/// A way of computing the pressure, measured side by side.
+#[derive(Clone, Copy, PartialEq)]
+enum Model {
+    /// The shipped scenes as they are.
+    Paper,
+    /// With [`CONTINUITY`].
+    Continuity,
+}
+
+impl Model {
+    fn name(self) -> &'static str {
+        match self {
+            Model::Paper => "paper",
+            Model::Continuity => "continuity",
+        }
+    }
+    fn overrides(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            Model::Paper => &[],
+            Model::Continuity => &CONTINUITY,
+        }
+    }
+}
+
 pub fn run(args: &[String]) -> Result<(), String> {
     let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
     if !matches!(only, None | Some("still") | Some("dam") | Some("impact")) {
-        return Err("usage: cargo xtask pressure [--only still|dam|impact] [--set PATH=VALUE ...]".into());
+        return Err("usage: cargo xtask pressure [--only still|dam|impact] [--model paper|continuity] [--set PATH=VALUE ...]".into());
+    }
+    let models = match args.iter().position(|a| a == "--model").and_then(|k| args.get(k + 1)).map(String::as_str) {
+        None => vec![Model::Paper, Model::Continuity],
+        Some("paper") => vec![Model::Paper],
+        Some("continuity") => vec![Model::Continuity],
+        Some(m) => return Err(format!("--model {m}: paper or continuity")),
+    };
+    for (path, value) in CONTINUITY {
+        println!("model continuity: {path}={value}");
     }
     // Overrides applied to every scene measured (an option on and off, side by side).
     let sets: Vec<Override> = args
@@ -49,23 +87,25 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for o in &sets {
         println!("override on every scene: {o}");
     }
+    // The files in docs/ are written only for the shipped scenes as they are, with both models.
+    let write = sets.is_empty() && models.len() == 2;
     if only.is_none() || only == Some("still") {
-        still_water(&sets)?;
+        still_water(&sets, &models)?;
     }
     if only.is_none() || only == Some("dam") {
-        dam_break(&sets)?;
+        dam_break(&sets, &models, write)?;
     }
     if only.is_none() || only == Some("impact") {
-        impact(&sets)?;
+        impact(&sets, &models, write)?;
     }
     Ok(())
 }
 
-/// The shipped scene `name` with the command line's overrides `sets`, then the measurement's
-/// own `extra` ones (`(path, value)`), parsed and validated once.
-fn load(name: &str, sets: &[Override], extra: &[(&str, &str)]) -> Result<Scene, String> {
-    let extra = extra.iter().map(|(path, value)| Override { path: path.to_string(), value: value.to_string() });
-    let overrides: Vec<Override> = sets.iter().cloned().chain(extra).collect();
+/// The shipped scene `name` with the `model`'s overrides, the command line's `sets`, then the
+/// measurement's own `extra` ones (`(path, value)`), parsed and validated once.
+fn load(name: &str, model: Model, sets: &[Override], extra: &[(&str, &str)]) -> Result<Scene, String> {
+    let pairs = |v: &[(&str, &str)]| v.iter().map(|(path, value)| Override { path: path.to_string(), value: value.to_string() }).collect::<Vec<_>>();
+    let overrides: Vec<Override> = pairs(model.overrides()).into_iter().chain(sets.iter().cloned()).chain(pairs(extra)).collect();
     Scene::load_with(&crate::root().join("scenes").join(name), &overrides).map(|(scene, _)| scene).map_err(|e| e.to_string())
 }
 
@@ -78,14 +118,15 @@ fn peak(series: &[(f64, f64)], range: std::ops::Range<f64>) -> (f64, f64) {
 /// Over the whole series.
 const ALL_TIMES: std::ops::Range<f64> = f64::NEG_INFINITY..f64::INFINITY;
 
-fn still_water(sets: &[Override]) -> Result<(), String> {
+fn still_water(sets: &[Override], models: &[Model]) -> Result<(), String> {
     println!("still water at the end of the run: pressure against rho g (h - y), middle half of the tank");
     println!(
-        "{:>20} {:>9} {:>7} {:>9} {:>22} {:>24}",
-        "scene", "particles", "t [s]", "wall [s]", "profile RMS [% rho g h]", "particles RMS [% rho g h]"
+        "{:>20} {:>11} {:>9} {:>7} {:>9} {:>22} {:>24}",
+        "scene", "model", "particles", "t [s]", "wall [s]", "profile RMS [% rho g h]", "particles RMS [% rho g h]"
     );
-    for name in ["still_water.ron", "still_water_mr.ron", "still_water_3level.ron"] {
-        let scene = load(name, sets, &[])?;
+    for (name, &model) in ["still_water.ron", "still_water_mr.ron", "still_water_3level.ron"].iter().flat_map(|n| models.iter().map(move |m| (n, m)))
+    {
+        let scene = load(name, model, sets, &[])?;
         let start = Instant::now();
         let mut sim = Simulation::new(&scene, 2)?;
         while sim.time() < scene.end_time_s - 1e-12 {
@@ -99,10 +140,11 @@ fn still_water(sets: &[Override]) -> Result<(), String> {
         let rows = sim.particle_rows();
         let middle: Vec<&ParticleRow> =
             rows.iter().filter(|r| r.role == Role::Fluid && (0.25 * width..=0.75 * width).contains(&r.position.x)).collect();
-        let (profile, scatter) = hydrostatic_rms(&middle, h, p.l0, p.rho0 * G);
+        let (profile, scatter) = mrmps_engine::validation::hydrostatic_rms(middle.iter().map(|r| (r.position, r.pressure)), h, p.l0, p.rho0 * G);
         println!(
-            "{:>20} {:>9} {:>7.3} {:>9.1} {:>22.3} {:>24.3}",
+            "{:>20} {:>11} {:>9} {:>7.3} {:>9.1} {:>22.3} {:>24.3}",
             scene.name,
+            model.name(),
             sim.counts().total(),
             sim.time(),
             wall,
@@ -113,26 +155,47 @@ fn still_water(sets: &[Override]) -> Result<(), String> {
     Ok(())
 }
 
-/// RMS of the band-mean pressure against `rho_g (h - y)` over bands `band` high, and RMS of
-/// each particle's pressure against it, Pa.
-fn hydrostatic_rms(fluid: &[&ParticleRow], h: f64, band: f64, rho_g: f64) -> (f64, f64) {
-    let mut bands: std::collections::BTreeMap<i64, (f64, f64, usize)> = Default::default();
-    let mut scatter = 0.0;
-    for r in fluid {
-        let y = r.position.y;
-        let e = bands.entry((y / band).floor() as i64).or_insert((0.0, 0.0, 0));
-        e.0 += r.pressure;
-        e.1 += y;
-        e.2 += 1;
-        scatter += (r.pressure - rho_g * (h - y)).powi(2);
+fn dam_break(sets: &[Override], models: &[Model], write: bool) -> Result<(), String> {
+    let mut runs = Vec::new();
+    for &model in models {
+        let (series, rho_g_h) = dam_break_run(model, sets)?;
+        runs.push((model, series, rho_g_h));
     }
-    let profile: f64 = bands.values().map(|(p, y, n)| (p / *n as f64 - rho_g * (h - y / *n as f64)).powi(2)).sum();
-    ((profile / bands.len() as f64).sqrt(), (scatter / fluid.len() as f64).sqrt())
+    if !write {
+        return Ok(());
+    }
+    let dir = crate::root().join("docs/validation");
+    let mut csv = String::from("model,t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
+    let mut lines = Vec::new();
+    for (model, series, rho_g_h) in &runs {
+        let median = moving_median(series, 0.005);
+        for (k, &(t, p)) in series.iter().enumerate() {
+            let _ = writeln!(csv, "{},{t},{p},{},{}", model.name(), p / rho_g_h, median[k] / rho_g_h);
+        }
+        let norm: Vec<(f64, f64)> = series.iter().map(|&(t, p)| (t, p / rho_g_h)).collect();
+        let med: Vec<(f64, f64)> = series.iter().zip(&median).map(|(&(t, _), &m)| (t, m / rho_g_h)).collect();
+        lines.push((format!("{}, every step", model.name()), norm));
+        lines.push((format!("{}, 5 ms moving median", model.name()), med));
+    }
+    std::fs::write(dir.join("pressure_wall.csv"), csv).map_err(|e| e.to_string())?;
+    crate::chart::lines_and_markers(
+        &dir.join("pressure_wall.png"),
+        "Dam break: pressure on the far wall 3 mm above the floor",
+        "t [s]",
+        "P / (rho g H)",
+        &lines,
+        &[],
+    )?;
+    println!("wrote docs/validation/pressure_wall.csv and pressure_wall.png");
+    Ok(())
 }
 
-fn dam_break(sets: &[Override]) -> Result<(), String> {
+/// One dam-break run of `model`, printing its figures: the wall sensor's series `(t, P Pa)`
+/// and `rho g H`, Pa.
+fn dam_break_run(model: Model, sets: &[Override]) -> Result<(Vec<(f64, f64)>, f64), String> {
     let scene = load(
         "dam_break.ron",
+        model,
         sets,
         &[
             ("probes", "[SurgeFront(name: \"front\"), Pressure(name: \"wall\", at_m: (0.584, 0.003))]"),
@@ -147,7 +210,7 @@ fn dam_break(sets: &[Override]) -> Result<(), String> {
     let rho_g_h = sim.params().rho0 * G * height;
     let (mut series, mut at_03) = (Vec::new(), None);
     while sim.time() < 0.35 - 1e-12 {
-        sim.step().map_err(|b| format!("dam_break: {b}"))?;
+        sim.step().map_err(|b| format!("dam_break ({}): {b}", model.name()))?;
         series.extend(sim.drain_probe_samples().into_iter().filter(|s| s.0 == wall_probe && s.2.is_finite()).map(|s| (s.1, s.2)));
         if at_03.is_none() && sim.time() >= 0.3 - 1e-12 {
             at_03 = Some((sim.time(), sim.particle_rows()));
@@ -155,7 +218,8 @@ fn dam_break(sets: &[Override]) -> Result<(), String> {
     }
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "dam break (paper, {} particles, {} steps to {:.3} s in {wall:.0} s): wall sensor at (0.584, 0.003) m, in rho g H = {rho_g_h:.1} Pa",
+        "dam break, model {} (paper, {} particles, {} steps to {:.3} s in {wall:.0} s): wall sensor at (0.584, 0.003) m, in rho g H = {rho_g_h:.1} Pa",
+        model.name(),
         sim.counts().total(),
         sim.steps(),
         sim.time()
@@ -187,28 +251,7 @@ fn dam_break(sets: &[Override]) -> Result<(), String> {
         "at t = {t03:.4} s: {zero} of {interior} interior fluid particles have P = 0 ({:.1} %; {free} of them flagged free surface)",
         100.0 * zero as f64 / interior as f64
     );
-    if !sets.is_empty() {
-        // The files in docs/ are the shipped scene's, as it is.
-        return Ok(());
-    }
-    let dir = crate::root().join("docs/validation");
-    let mut csv = String::from("t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
-    for (k, &(t, p)) in series.iter().enumerate() {
-        let _ = writeln!(csv, "{t},{p},{},{}", p / rho_g_h, median[k] / rho_g_h);
-    }
-    std::fs::write(dir.join("pressure_wall.csv"), csv).map_err(|e| e.to_string())?;
-    let norm = |v: &[(f64, f64)]| v.iter().map(|&(t, p)| (t, p / rho_g_h)).collect::<Vec<_>>();
-    let med: Vec<(f64, f64)> = series.iter().zip(&median).map(|(&(t, _), &m)| (t, m / rho_g_h)).collect();
-    crate::chart::lines_and_markers(
-        &dir.join("pressure_wall.png"),
-        "Dam break: pressure on the far wall 3 mm above the floor",
-        "t [s]",
-        "P / (rho g H)",
-        &[("every step".to_string(), norm(&series)), ("5 ms moving median".to_string(), med)],
-        &[],
-    )?;
-    println!("wrote docs/validation/pressure_wall.csv and pressure_wall.png");
-    Ok(())
+    Ok((series, rho_g_h))
 }
 
 /// The largest sample and its time, and the largest value of the moving median.
@@ -283,9 +326,49 @@ fn interior_zero_pressure(rows: &[ParticleRow], l0: f64) -> (usize, usize, usize
     (zero, interior, free)
 }
 
-fn impact(sets: &[Override]) -> Result<(), String> {
+fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String> {
+    let root = crate::root();
+    let data: Vec<Vec<(f64, f64)>> = (1..=2)
+        .map(|k| {
+            let file = format!("buchner_2002_pressure_p{k}.csv");
+            mrmps_engine::validation::read_xy_csv(&std::fs::read_to_string(root.join("assets").join(&file)).map_err(|e| format!("{file}: {e}"))?)
+        })
+        .collect::<Result<_, String>>()?;
+    let mut lines = Vec::new();
+    let mut csv = String::from("model,T,p1_over_rho_g_h,p2_over_rho_g_h\n");
+    for &model in models {
+        let (series, time_scale) = impact_run(model, sets, &data)?;
+        for (a, b) in series[0].iter().zip(&series[1]) {
+            let _ = writeln!(csv, "{},{},{},{}", model.name(), a.0, a.1, b.1);
+        }
+        for (k, s) in series.iter().enumerate() {
+            let median = moving_median(s, 0.005 * time_scale);
+            lines.push((format!("P{}, {}, 5 ms median", k + 1, model.name()), s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect()));
+        }
+    }
+    if !write {
+        return Ok(());
+    }
+    let markers: Vec<(String, Vec<(f64, f64)>)> = data.into_iter().enumerate().map(|(k, d)| (format!("P{}, Buchner (2002)", k + 1), d)).collect();
+    let dir = root.join("docs/validation");
+    std::fs::write(dir.join("pressure_impact.csv"), csv).map_err(|e| e.to_string())?;
+    crate::chart::lines_and_markers(
+        &dir.join("pressure_impact.png"),
+        "Dam break on a wall: sensors P1 and P2 against Buchner (2002)",
+        "T = t sqrt(g/H)",
+        "P / (rho g H)",
+        &lines,
+        &markers,
+    )?;
+    println!("wrote docs/validation/pressure_impact.csv and pressure_impact.png");
+    Ok(())
+}
+
+/// One run of the impact case with `model`, printing its figures against `data` (P1, P2):
+/// the sensors' series `(T, P / rho g H)` and the time scale `sqrt(g/H)`, 1/s.
+fn impact_run(model: Model, sets: &[Override], data: &[Vec<(f64, f64)>]) -> Result<(Vec<Vec<(f64, f64)>>, f64), String> {
     // Shorter than any time step: a sample every step.
-    let scene = load("dam_break_impact.ron", sets, &[("output.every_s", "1e-7")])?;
+    let scene = load("dam_break_impact.ron", model, sets, &[("output.every_s", "1e-7")])?;
     let height = scene.fluid_top_m();
     let time_scale = (G / height).sqrt();
     let probes: Vec<usize> = ["p1", "p2"].iter().map(|n| scene.probes.iter().position(|p| p.name() == *n).expect("the scene's sensors")).collect();
@@ -294,7 +377,7 @@ fn impact(sets: &[Override]) -> Result<(), String> {
     let rho_g_h = sim.params().rho0 * G * height;
     let mut series = vec![Vec::new(); probes.len()];
     while sim.time() < scene.end_time_s - 1e-12 {
-        sim.step().map_err(|b| format!("dam_break_impact: {b}"))?;
+        sim.step().map_err(|b| format!("dam_break_impact ({}): {b}", model.name()))?;
         for (k, t, p) in sim.drain_probe_samples() {
             if let Some(s) = probes.iter().position(|&q| q == k) {
                 // No fluid near the sensor yet: zero, as a dry gauge reads.
@@ -304,7 +387,8 @@ fn impact(sets: &[Override]) -> Result<(), String> {
     }
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "dam break on a wall (Zhou et al. 1999 / Buchner 2002; {} particles, l0 = H/{:.0}, {} steps to T = {:.2} in {wall:.0} s), pressure in rho g H = {rho_g_h:.0} Pa",
+        "dam break on a wall, model {} (Zhou et al. 1999 / Buchner 2002; {} particles, l0 = H/{:.0}, {} steps to T = {:.2} in {wall:.0} s), pressure in rho g H = {rho_g_h:.0} Pa",
+        model.name(),
         sim.counts().total(),
         height / sim.params().l0,
         sim.steps(),
@@ -320,20 +404,14 @@ fn impact(sets: &[Override]) -> Result<(), String> {
         "RMS of median",
         "noise ratio"
     );
-    let root = crate::root();
-    let mut lines = Vec::new();
-    let mut markers = Vec::new();
     for (k, name) in ["P1", "P2"].iter().enumerate() {
-        let file = format!("buchner_2002_pressure_p{}.csv", k + 1);
-        let data =
-            mrmps_engine::validation::read_xy_csv(&std::fs::read_to_string(root.join("assets").join(&file)).map_err(|e| format!("{file}: {e}"))?)?;
-        let s = &series[k];
+        let (data, s) = (&data[k], &series[k]);
         // The moving median over 5 ms of simulated time, in T.
         let median = moving_median(s, 0.005 * time_scale);
         let med: Vec<(f64, f64)> = s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect();
         // P1's two events: the front's impact (T < 4) and the plunging wave falling back (T > 5).
         let (first, later) = (0.0..4.0, 5.0..99.0);
-        let (e1, e2) = (peak(&data, first.clone()), peak(&data, later.clone()));
+        let (e1, e2) = (peak(data, first.clone()), peak(data, later.clone()));
         let (r1, r2) = (peak(s, first.clone()), peak(s, later.clone()));
         let (m1, m2) = (peak(&med, first), peak(&med, later));
         let rms = {
@@ -346,27 +424,6 @@ fn impact(sets: &[Override]) -> Result<(), String> {
             "{name:>7} {:>14.3} ({:>5.2}) {:>15.3} / {:<8.3} {:>14.3} ({:>5.2}) {:>13.3} / {:<8.3} {rms:>16.3} {ratio:>12.2}",
             e1.1, e1.0, r1.1, m1.1, e2.1, e2.0, r2.1, m2.1
         );
-        lines.push((format!("{name}, 5 ms median"), med));
-        markers.push((format!("{name}, Buchner (2002)"), data));
     }
-    if !sets.is_empty() {
-        // The files in docs/ are the shipped scene's, as it is.
-        return Ok(());
-    }
-    let dir = root.join("docs/validation");
-    let mut csv = String::from("T,p1_over_rho_g_h,p2_over_rho_g_h\n");
-    for (a, b) in series[0].iter().zip(&series[1]) {
-        let _ = writeln!(csv, "{},{},{}", a.0, a.1, b.1);
-    }
-    std::fs::write(dir.join("pressure_impact.csv"), csv).map_err(|e| e.to_string())?;
-    crate::chart::lines_and_markers(
-        &dir.join("pressure_impact.png"),
-        "Dam break on a wall: sensors P1 and P2 against Buchner (2002)",
-        "T = t sqrt(g/H)",
-        "P / (rho g H)",
-        &lines,
-        &markers,
-    )?;
-    println!("wrote docs/validation/pressure_impact.csv and pressure_impact.png");
-    Ok(())
+    Ok((series, time_scale))
 }

@@ -123,5 +123,33 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
         }
     }
+
+    // The continuity model of `cargo xtask pressure` (issue 16): the front must not pay for the
+    // smoother pressure.
+    let overrides = mrmps_engine::validation::continuity_overrides();
+    println!("\nwith the continuity model ({}), paper resolution:", overrides.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(", "));
+    println!(
+        "{:>20} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22} {:>16}",
+        "scene", "particles", "steps", "wall [s]", "RMS vs M&M", "RMS vs K&O", "M&M: shift, RMS after", "max |Z_MR-Z_SR|"
+    );
+    let mut sr = None;
+    for name in ["dam_break", "dam_break_mr", "dam_break_mr_walls"] {
+        let (s, _) = Scene::load_with(&root.join(format!("scenes/{name}.ron")), &overrides).map_err(|e| e.to_string())?;
+        let (front, steps, particles, wall) = front_series(&s, 2)?;
+        let zt = front_dimensionless(&front, A, G);
+        let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
+        let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
+        let (sm, am) = best_time_shift(&zt, &mm, T_MAX, 1.0);
+        let dev = match &sr {
+            None => {
+                sr = Some(front.clone());
+                "-".to_string()
+            }
+            Some(f) => {
+                format!("{:.3}", front.iter().zip(f).map(|((_, a), (_, b)): (&(f64, f64), &(f64, f64))| (a - b).abs() / A).fold(0.0, f64::max))
+            }
+        };
+        println!("{name:>20} {particles:>10} {steps:>8} {wall:>9.1} {rm:>14.3} {rk:>14.3} {:>14.3}, {am:.3} {dev:>16}", sm);
+    }
     Ok(())
 }

@@ -7,10 +7,11 @@
 //! with the scene's text, so that it is all `mrmps resume` needs:
 //!
 //! ```text
-//! "MRMPSCK1"  u32 version (3)  u64 len + scene RON (UTF-8)
+//! "MRMPSCK1"  u32 version (4)  u64 len + scene RON (UTF-8)
 //! f64 time  f64 dt  u64 step  f64 probes.next_due  u64 channels, u64 next_profile each
 //! u64 particles, then per particle: f64 x, y, u, v, p, n; u8 free_surface, level, role
 //! scenes with per-level time steps only, per particle: f64 grad_p x, y; correction xx, xy, yx, yy
+//! scenes with DensityModel::Continuity only (version 4), per particle: f64 rho
 //! u64 CRC-64/XZ of every byte before it
 //! ```
 //!
@@ -18,7 +19,9 @@
 //! at its first frame equal those of the uninterrupted one. With per-level time steps
 //! (version 3) a coarse particle's next steps also use its held pressure gradient and
 //! correction matrix ([`crate::components::HeldTerms`]), and its `n` and `P`, which a step
-//! does not rebuild for it: they are stored as well.
+//! does not rebuild for it: they are stored as well. With the continuity density (version 4)
+//! each particle's density ([`crate::components::Density`]) is state of its own, advanced from
+//! step to step, and is stored.
 //!
 //! The checksum (version 2) makes a damaged file fail to resume instead of continuing from an
 //! altered state: a CRC detects every change of one byte, and every burst of up to 64 bits, for
@@ -26,14 +29,14 @@
 //! still read.
 
 use crate::Simulation;
-use crate::components::{FreeSurface, HeldTerms, Level, NumberDensity, Position, Pressure, Role, Velocity};
+use crate::components::{Density, FreeSurface, HeldTerms, Level, NumberDensity, Position, Pressure, Role, Velocity};
 use crate::params::SimClock;
 use crate::probes::Probes;
-use crate::scene::{Scene, TimeStepping};
+use crate::scene::{DensityModel, Scene, TimeStepping};
 use glam::{DMat2, DVec2};
 
 const MAGIC: &[u8; 8] = b"MRMPSCK1";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 
 /// CRC-64/XZ (ECMA-182 polynomial, reflected, as `xz` uses): table of the byte-wise update.
 const CRC64_TABLE: [u64; 256] = {
@@ -121,6 +124,9 @@ impl Simulation {
                 out.extend_from_slice(&v.to_le_bytes());
             }
         }
+        for d in world.query::<&Density>().iter(world) {
+            out.extend_from_slice(&d.0.to_le_bytes());
+        }
         let sum = crc64(&out);
         out.extend_from_slice(&sum.to_le_bytes());
         out
@@ -197,6 +203,15 @@ impl Simulation {
                 held.push(HeldTerms { grad_p: DVec2::new(v[0], v[1]), correction: DMat2::from_cols(DVec2::new(v[2], v[3]), DVec2::new(v[4], v[5])) });
             }
         }
+        let mut density = Vec::new();
+        if matches!(scene.numerics.density, DensityModel::Continuity { .. }) {
+            if version < 4 {
+                return Err(format!("checkpoint version {version} cannot hold the continuity density"));
+            }
+            for _ in 0..n {
+                density.push(r.f64()?);
+            }
+        }
         if r.at != bytes.len() {
             return Err("checkpoint has trailing bytes".into());
         }
@@ -214,6 +229,9 @@ impl Simulation {
         }
         for (mut h, v) in world.query::<&mut HeldTerms>().iter_mut(world).zip(held) {
             *h = v;
+        }
+        for (mut d, v) in world.query::<&mut Density>().iter_mut(world).zip(density) {
+            d.0 = v;
         }
         *world.resource_mut::<SimClock>() = SimClock { time, dt, step };
         let mut probes = world.resource_mut::<Probes>();
@@ -309,16 +327,46 @@ mod tests {
     }
 
     #[test]
-    fn version_2_files_are_still_read() {
-        // Version 3 adds the held terms of per-level time steps only; for other scenes a
-        // version 2 file is the same bytes with its own version number and checksum.
-        let v3 = small_checkpoint();
-        let mut v2 = v3[..v3.len() - 8].to_vec();
-        v2[8..12].copy_from_slice(&2u32.to_le_bytes());
-        let sum = crc64(&v2);
-        v2.extend_from_slice(&sum.to_le_bytes());
-        let (_, _, mut resumed) = Simulation::resume(&v2, 1).unwrap();
-        assert_eq!(resumed.checkpoint(SMALL), v3);
+    fn version_2_and_3_files_are_still_read() {
+        // Versions 3 and 4 add the held terms of per-level time steps and the continuity
+        // density only; for other scenes an older file is the same bytes with its own version
+        // number and checksum.
+        let now = small_checkpoint();
+        for version in [2u32, 3] {
+            let mut old = now[..now.len() - 8].to_vec();
+            old[8..12].copy_from_slice(&version.to_le_bytes());
+            let sum = crc64(&old);
+            old.extend_from_slice(&sum.to_le_bytes());
+            let (_, _, mut resumed) = Simulation::resume(&old, 1).unwrap();
+            assert_eq!(resumed.checkpoint(SMALL), now);
+        }
+    }
+
+    #[test]
+    fn a_continuity_run_resumes_bit_for_bit() {
+        // The density is state of its own: a resumed run that lost it would restart from the
+        // hydrostatic start and differ.
+        let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, density: Continuity(diffusion: 0.1),");
+        let scene = Scene::from_ron(&text).unwrap();
+        let mut run = Simulation::new(&scene, 2).unwrap();
+        for _ in 0..20 {
+            run.step().unwrap();
+        }
+        let bytes = run.checkpoint(&text);
+        let (_, _, mut resumed) = Simulation::resume(&bytes, 1).unwrap();
+        for _ in 0..20 {
+            run.step().unwrap();
+            resumed.step().unwrap();
+        }
+        assert_eq!(resumed.checkpoint(&text), run.checkpoint(&text));
+        let v3 = {
+            let mut b = bytes[..bytes.len() - 8].to_vec();
+            b[8..12].copy_from_slice(&3u32.to_le_bytes());
+            let sum = crc64(&b);
+            b.extend_from_slice(&sum.to_le_bytes());
+            b
+        };
+        assert!(Simulation::resume(&v3, 1).err().unwrap().contains("continuity density"));
     }
 
     #[test]

@@ -138,6 +138,11 @@ impl Role {
     }
 }
 
+/// Density evolved by the continuity equation, kg/m^3 (`DensityModel::Continuity`; only those
+/// scenes' particles have it, ghosts included, whose value is never read).
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Density(pub f64);
+
 /// What a particle keeps between the evaluations of its level with per-level time steps
 /// (`TimeStepping::PerLevel`; only those scenes' particles have it): its pressure gradient,
 /// Pa/m, applied again on the steps it does not evaluate, and its gradient-correction matrix,

@@ -2,7 +2,8 @@
 
 use crate::kernel::lattice_constants;
 use crate::scene::{
-    CoarseSplit, Collision, FictitiousPressure, GradientCorrection, InterfaceForces, MAX_LEVELS, NegativePressure, PressureGradientForm, Scene,
+    CoarseSplit, Collision, DensityModel, FictitiousPressure, GradientCorrection, InterfaceForces, MAX_LEVELS, NegativePressure,
+    PressureGradientForm, Scene,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -58,6 +59,8 @@ pub struct MpsParams {
     pub gradient_correction: GradientCorrection,
     /// How the levels share the time step.
     pub time_stepping: crate::scene::TimeStepping,
+    /// What the equation of state reads: `n*` (the paper) or a density evolved by continuity.
+    pub density: DensityModel,
     /// Number of resolution levels (1: single resolution).
     pub levels: usize,
     /// Spacing of each level over `l0` (entries past `levels` unused).
@@ -89,6 +92,7 @@ impl MpsParams {
             coarse_split: n.coarse_split,
             gradient_correction: n.gradient_correction,
             time_stepping: n.time_stepping,
+            density: n.density,
             levels: scene.levels.len() + 1,
             spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
         }

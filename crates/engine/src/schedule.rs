@@ -115,10 +115,15 @@ pub struct Features {
     /// Multi-resolution scene whose coarse levels evaluate every `r`-th step
     /// (`TimeStepping::PerLevel`).
     pub per_level_time_steps: bool,
+    /// Single-resolution scene whose fluid corrects its pressure gradient
+    /// (`GradientCorrection::All`).
+    pub finest_gradient_correction: bool,
     /// The scene has a rigid body that moves.
     pub moving_bodies: bool,
     /// The scene has a free-surface profile probe.
     pub profiles: bool,
+    /// The equation of state reads a density carried by continuity (`DensityModel::Continuity`).
+    pub continuity: bool,
 }
 
 /// The stages run in the order of `MpsStep::ALL`.
@@ -156,10 +161,12 @@ impl Features {
             collision: params.collision.is_some(),
             multi_resolution: mr,
             balanced_interface_forces: mr && params.interface_forces == InterfaceForces::Balanced,
-            coarse_gradient_correction: mr && params.gradient_correction == GradientCorrection::Coarse,
+            coarse_gradient_correction: mr && params.gradient_correction != GradientCorrection::Off,
+            finest_gradient_correction: !mr && params.gradient_correction == GradientCorrection::All,
             per_level_time_steps: mr && params.time_stepping == TimeStepping::PerLevel,
             moving_bodies: scene.bodies.iter().any(|b| b.motion.moves()),
             profiles: scene.probes.iter().any(|p| matches!(p, Probe::Profile { .. })),
+            continuity: matches!(params.density, crate::scene::DensityModel::Continuity { .. }),
         }
     }
 }
@@ -223,7 +230,7 @@ mod tests {
 
     /// Every combination of the optional terms.
     fn all_features() -> impl Iterator<Item = Features> {
-        (0..1u32 << 8).map(|m| {
+        (0..1u32 << 10).map(|m| {
             let on = |k: u32| m & (1 << k) != 0;
             Features {
                 viscosity: on(0),
@@ -234,6 +241,8 @@ mod tests {
                 per_level_time_steps: on(5),
                 moving_bodies: on(6),
                 profiles: on(7),
+                continuity: on(8),
+                finest_gradient_correction: on(9),
             }
         })
     }

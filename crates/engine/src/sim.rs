@@ -1,13 +1,14 @@
 //! [`Simulation`]: a world of particles, the step schedule and the thread pool that runs it.
 
 use crate::build::{self, RoleCounts};
-use crate::components::HeldTerms;
+use crate::components::{Density, HeldTerms};
 use crate::diagnostics::{Blowup, Health, RunExtremes, StepStats};
 use crate::neighbours::{CellGrid, PairList, ParticleTable, SortScratch};
 use crate::params::{MpsParams, SimClock};
 use crate::probes::Probes;
 use crate::scene::{Scene, TimeStepping};
 use crate::schedule::{Features, MpsStep, build_schedules};
+use crate::systems::continuity;
 use crate::systems::rigid_motion::RigidBodies;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
@@ -68,7 +69,13 @@ impl Simulation {
         let params = MpsParams::from_scene(scene);
         let domain = build::domain(scene);
         let mut world = World::new();
-        if params.time_stepping == TimeStepping::PerLevel {
+        if let crate::scene::DensityModel::Continuity { .. } = params.density {
+            // Spawned with their starting density (hydrostatic), so that every query walks the
+            // particles in the same order as without it.
+            let rho = |p: &crate::components::ParticleBundle| Density(continuity::initial_density(scene, &params, p.position.0));
+            world.spawn_batch(particles.into_iter().map(|p| (rho(&p), p)).collect::<Vec<_>>());
+            world.spawn_batch(bodies.into_iter().map(|(p, b)| (rho(&p), p, b)).collect::<Vec<_>>());
+        } else if params.time_stepping == TimeStepping::PerLevel {
             // Spawned with the held terms, so that every query walks the particles in the same
             // order as without them.
             world.spawn_batch(particles.into_iter().map(|p| (p, HeldTerms::default())));

@@ -15,13 +15,19 @@
 use crate::plugin::{Plugin, PluginContext};
 use crate::probes::{sample_probes, sample_profiles};
 use crate::schedule::{Features, MpsStep};
-use crate::systems::{collision, correction, gravity, multi_resolution, number_density, per_level, pressure_gradient, rigid_motion, viscosity};
+use crate::systems::{
+    collision, continuity, correction, equation_of_state, gravity, multi_resolution, number_density, per_level, pressure_gradient, rigid_motion,
+    viscosity,
+};
 use bevy_ecs::prelude::*;
 
 /// The engine plugins a scene with `features` uses, in the order they are built.
 pub fn engine_plugins(features: &Features) -> Vec<&'static dyn Plugin> {
     let mut used: Vec<&'static dyn Plugin> = Vec::new();
     used.push(if features.multi_resolution { &MultiResolution } else { &SingleResolution });
+    if features.continuity {
+        used.push(&Continuity);
+    }
     if features.viscosity {
         used.push(&Viscosity);
     }
@@ -38,7 +44,7 @@ pub fn engine_plugins(features: &Features) -> Vec<&'static dyn Plugin> {
 }
 
 /// Every engine plugin (for listings).
-pub static ALL: [&(dyn Plugin + 'static); 6] = [&SingleResolution, &MultiResolution, &Viscosity, &Collision, &RigidMotion, &Profiles];
+pub static ALL: [&(dyn Plugin + 'static); 7] = [&SingleResolution, &MultiResolution, &Continuity, &Viscosity, &Collision, &RigidMotion, &Profiles];
 
 /// The single-resolution evaluation: number density (Eq. 3) and pressure gradient (Eq. 4)
 /// with the standard kernel. Used by every scene with one resolution level.
@@ -54,6 +60,11 @@ impl Plugin for SingleResolution {
     fn build(&self, _: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
         ctx.initial.add_systems(number_density::number_density_eq3.in_set(MpsStep::NumberDensity));
         ctx.step.add_systems(number_density::number_density_eq3.in_set(MpsStep::NumberDensity));
+        if ctx.features.finest_gradient_correction {
+            ctx.step.add_systems(
+                pressure_gradient::gradient_correction_sr.in_set(MpsStep::PressureGradient).before(pressure_gradient::pressure_gradient_eq4),
+            );
+        }
         ctx.step.add_systems(pressure_gradient::pressure_gradient_eq4.in_set(MpsStep::PressureGradient));
         Ok(())
     }
@@ -102,6 +113,43 @@ impl Plugin for MultiResolution {
             );
         }
         s.add_systems(multi_resolution::pressure_gradient_mr.in_set(MpsStep::PressureGradient));
+        Ok(())
+    }
+}
+
+/// The density carried by each particle and advanced by the continuity equation with a
+/// diffusive term ([`continuity`]), which the equation of state then reads in place of `n*`,
+/// when the scene's `numerics.density` is `Continuity`.
+pub struct Continuity;
+
+impl Plugin for Continuity {
+    fn name(&self) -> &'static str {
+        "continuity"
+    }
+    fn describe(&self, _: &ron::Value) -> Result<String, String> {
+        Ok("density by the continuity equation with a diffusive term, read by the equation of state".into())
+    }
+    fn build(&self, _: &ron::Value, ctx: &mut PluginContext<'_>) -> Result<(), String> {
+        ctx.world.init_resource::<continuity::ContinuityScratch>();
+        let gather = || continuity::gather_density.in_set(MpsStep::NeighbourSearch).after(crate::neighbours::bin_particles);
+        ctx.initial.add_systems(gather());
+        ctx.step.add_systems(gather());
+        // After the correction (and the collision model's velocity changes), with u^{n+1}: the
+        // density then follows the particles' whole move of the step, r^{n+1} - r^n = dt u^{n+1}.
+        let advance = (continuity::artificial_viscosity, continuity::continuity_density)
+            .chain()
+            .in_set(MpsStep::Correction)
+            .after(correction::pressure_correction)
+            .before(correction::write_back);
+        if ctx.features.collision {
+            ctx.step.add_systems(advance.after(collision::collision_model));
+        } else {
+            ctx.step.add_systems(advance);
+        }
+        let walls = || continuity::wall_pressure_from_fluid.in_set(MpsStep::EquationOfState).after(equation_of_state::equation_of_state_eq7);
+        ctx.initial.add_systems(walls());
+        ctx.step.add_systems(walls());
+        ctx.step.add_systems(continuity::write_back_density.in_set(MpsStep::Correction).after(correction::write_back));
         Ok(())
     }
 }

@@ -331,6 +331,46 @@ pub struct StillWater {
     /// Share of the particle-steps in which a particle held its terms instead of evaluating
     /// them (per-level time steps; 0 otherwise).
     pub held_share: f64,
+    /// At the end: the band-mean pressure of the fluid in the middle half of the tank against
+    /// `rho g (h - y)`, RMS over bands one finest spacing high, as a fraction of `rho g h`
+    /// (`h` the initial depth; [`hydrostatic_rms`], issue 16's profile).
+    pub profile_rms: f64,
+    /// The same over the particles themselves (their scatter about hydrostatics).
+    pub particle_rms: f64,
+}
+
+/// The scene overrides (`(path, value)`, as `mrmps run --set` takes them) of the continuity
+/// model that `cargo xtask pressure` and `validate` measure beside the paper's and the tests
+/// hold to the same bounds: the density carried by the continuity equation with its diffusive
+/// term and artificial viscosity (`DensityModel::Continuity`), the corrected pressure gradient
+/// on every level (`GradientCorrection::All`), and gravity from the start (the carried density
+/// starts hydrostatic; under a ramp it would start at `rho0` and the surface row would keep
+/// `P = 0` instead of `rho g l0 / 2`). docs/method-choices.md, "Pressure quality", has how these
+/// were chosen.
+pub const CONTINUITY_MODEL: [(&str, &str); 3] =
+    [("numerics.density", "Continuity(diffusion: 0.2, viscosity: 0.1)"), ("numerics.gradient_correction", "All"), ("numerics.gravity_ramp_s", "0")];
+
+/// [`CONTINUITY_MODEL`] as overrides.
+pub fn continuity_overrides() -> Vec<crate::overrides::Override> {
+    CONTINUITY_MODEL.iter().map(|(path, value)| crate::overrides::Override { path: path.to_string(), value: value.to_string() }).collect()
+}
+
+/// Pressure against hydrostatics over `fluid` (`(position m, pressure Pa)` of fluid
+/// particles): the RMS of the band-mean pressure against `rho_g (h - y)` over bands `band`
+/// high (`y` the band's mean height), and the RMS of each particle's pressure against it, Pa.
+pub fn hydrostatic_rms(fluid: impl Iterator<Item = (DVec2, f64)>, h: f64, band: f64, rho_g: f64) -> (f64, f64) {
+    let mut bands: std::collections::BTreeMap<i64, (f64, f64, usize)> = Default::default();
+    let (mut scatter, mut count) = (0.0, 0usize);
+    for (x, p) in fluid {
+        let e = bands.entry((x.y / band).floor() as i64).or_insert((0.0, 0.0, 0));
+        e.0 += p;
+        e.1 += x.y;
+        e.2 += 1;
+        scatter += (p - rho_g * (h - x.y)).powi(2);
+        count += 1;
+    }
+    let profile: f64 = bands.values().map(|(p, y, n)| (p / *n as f64 - rho_g * (h - y / *n as f64)).powi(2)).sum();
+    ((profile / bands.len().max(1) as f64).sqrt(), (scatter / count.max(1) as f64).sqrt())
 }
 
 /// Kinetic energy of the fluid particles of `t`, J per m of depth (masses `rho0 s^2`).
@@ -407,7 +447,13 @@ pub fn still_water(scene: &Scene, threads: usize) -> Result<StillWater, String> 
     let p = sim.params();
     let t = sim.world().resource::<ParticleTable>();
     let momentum = (0..t.len()).filter(|&i| t.role[i] == Role::Fluid).map(|i| t.vel[i] * p.rho0 * p.spacing(t.level[i]).powi(2)).sum();
+    let middle =
+        (0..t.len()).filter(|&i| t.role[i] == Role::Fluid && (0.25 * width..=0.75 * width).contains(&t.pos[i].x)).map(|i| (t.pos[i], t.p[i]));
+    let (profile, scatter) = hydrostatic_rms(middle, depth, p.l0, p.rho0 * g);
+    let rho_g_depth = p.rho0 * g * depth;
     Ok(StillWater {
+        profile_rms: profile / rho_g_depth,
+        particle_rms: scatter / rho_g_depth,
         probe_mean_pa: late.iter().sum::<f64>() / late.len() as f64,
         rho_g_h_pa: rho_g_h,
         late_samples: late.len(),

@@ -80,6 +80,9 @@ fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, sorted_at: &mut 
     permute(&mut table.pos, &order);
     permute(&mut table.vel, &order);
     permute(&mut table.cell, &order);
+    if !table.rho.is_empty() {
+        permute(&mut table.rho, &order);
+    }
     for s in table.slot_of_query.iter_mut() {
         *s = sorted_at[*s as usize];
     }

@@ -61,6 +61,9 @@ pub struct ParticleTable {
     /// density, pressure and pressure gradient this step (`systems::per_level`). Empty otherwise
     /// (every slot evaluates).
     pub active: Vec<bool>,
+    /// Scenes with `DensityModel::Continuity`: the density carried by each slot, kg/m^3, at
+    /// binning and then advanced by the step (`systems::continuity`). Empty otherwise.
+    pub rho: Vec<f64>,
     /// Grid cell the slot was binned in.
     pub cell: Vec<u32>,
     /// Position at binning, m (for the skin check).

@@ -124,6 +124,53 @@ pub struct Numerics {
     /// How the levels of a multi-resolution scene share the time step (default `Global`).
     #[serde(default)]
     pub time_stepping: TimeStepping,
+    /// Where the pressure comes from (default `NumberDensity`, the paper's Eq. 7 on `n*`).
+    #[serde(default)]
+    pub density: DensityModel,
+}
+
+/// What the equation of state reads (docs/method-choices.md, "Pressure quality").
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+pub enum DensityModel {
+    /// The paper: `P` from the number density `n*` of the step's positions (Eq. 7), 0 on the
+    /// free surface (Eq. 8).
+    #[default]
+    NumberDensity,
+    /// Not in the paper: each particle carries a density `rho`, starting hydrostatic and
+    /// evolved by the continuity equation `d rho_i / dt = -rho_i div(u)_i + delta c s_i
+    /// lap(rho - rho_H)_i` (the MPS divergence and Laplacian over the step's pairs; the
+    /// diffusive term of delta-SPH, Molteni & Colagrossi 2009, on the departure from
+    /// hydrostatics, Fourtakis et al.), and `P` comes from `rho / rho0` by the Tait law of Eq.
+    /// 7, with no free-surface zero (a surface particle keeps `rho` near `rho0` by itself);
+    /// walls take the pressure of the fluid beside them plus the hydrostatic difference
+    /// (Adami, Hu & Adams 2012). Where particles crowd (`n* > (1 + clump_margin) n0`) the
+    /// pressure is at least Eq. 7's for `n* - clump_margin n0`, which keeps clumps apart as
+    /// the paper's `n*` does. `systems::continuity`.
+    Continuity {
+        /// The diffusive coefficient `delta`, dimensionless, in [0, 0.5] (delta-SPH uses 0.1;
+        /// the explicit term is unstable at Courant 0.5 from about 1).
+        diffusion: f64,
+        /// How far above `n0`, as a fraction of it, the number density may rise before it
+        /// sets a floor under the pressure, >= 0 (default 0.1: with 0.15 the hard cases of
+        /// `tests/hard_cases.rs` crowd to `n/n0` = 1.20, above their bound of 1.15; with 0.1
+        /// to 1.14 at most, while in settled still water 99 % of the particles are within
+        /// 0.07 of their carried density).
+        #[serde(default = "default_clump_margin")]
+        clump_margin: f64,
+        /// The artificial viscosity coefficient `alpha`, dimensionless, >= 0 (default 0.02;
+        /// delta-SPH uses 0.01 to 0.05), on the compression of pairs: it damps the acoustic
+        /// waves, which the carried density keeps (`systems::continuity::artificial_viscosity`).
+        #[serde(default = "default_continuity_viscosity")]
+        viscosity: f64,
+    },
+}
+
+fn default_clump_margin() -> f64 {
+    0.1
+}
+
+fn default_continuity_viscosity() -> f64 {
+    0.02
 }
 
 /// How the resolution levels advance in time (multi-resolution scenes; docs/method-choices.md,
@@ -159,6 +206,11 @@ pub enum GradientCorrection {
     /// is 0.94, and the coarse layer carries its weight with a pressure 4 % too high.
     #[default]
     Coarse,
+    /// As `Coarse`, on every level, the finest (and a single-resolution scene's) included
+    /// (Khayyer & Gotoh's corrective matrix, CMPS 2011): a settled lattice of one level also
+    /// slides towards a staggered arrangement, on which the uncorrected gradient carries the
+    /// column's weight with a pressure 2-3 % too low (docs/method-choices.md, "Pressure quality").
+    All,
 }
 
 /// The pressure a fictitious particle carries (multi-resolution scenes).

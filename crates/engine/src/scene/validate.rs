@@ -162,6 +162,7 @@ impl Scene {
         self.validate_slope_and_bodies()?;
         self.validate_coarse_walls()?;
         self.validate_time_stepping()?;
+        self.validate_density()?;
 
         let mut names: Vec<&str> = Vec::new();
         for (k, p) in self.probes.iter().enumerate() {
@@ -245,6 +246,26 @@ impl Scene {
                     level_and_window(*still_level_m, *window_m)?;
                 }
                 _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// `numerics.density`: the continuity model's coefficients, and what it does not combine with.
+    fn validate_density(&self) -> Result<(), SceneError> {
+        let n = &self.numerics;
+        if let DensityModel::Continuity { diffusion, clump_margin, viscosity } = n.density {
+            if !(viscosity.is_finite() && (0.0..=1.0).contains(&viscosity)) {
+                return Err(SceneError::field("numerics.density", format!("viscosity must be in [0, 1] (got {viscosity})")));
+            }
+            if !(0.0..=0.5).contains(&diffusion) {
+                return Err(SceneError::field("numerics.density", format!("diffusion must be in [0, 0.5] (got {diffusion})")));
+            }
+            if !(clump_margin.is_finite() && clump_margin >= 0.0) {
+                return Err(SceneError::field("numerics.density", format!("clump_margin must be >= 0 (got {clump_margin})")));
+            }
+            if n.time_stepping == TimeStepping::PerLevel {
+                return Err(SceneError::field("numerics.density", "Continuity is not available with per-level time steps (time_stepping: PerLevel)"));
             }
         }
         Ok(())

@@ -7,7 +7,7 @@
 
 use crate::neighbours::ParticleTable;
 use crate::params::{GAMMA, MpsParams};
-use crate::scene::NegativePressure;
+use crate::scene::{DensityModel, NegativePressure};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -26,6 +26,15 @@ pub fn tait_pressure(n: f64, params: &MpsParams) -> f64 {
 pub fn equation_of_state_eq7(params: Res<MpsParams>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     let params = *params;
+    if let DensityModel::Continuity { clump_margin, .. } = params.density {
+        // The carried density in place of n*, rho / rho0 for n* / n0, with no free-surface
+        // zero; floored where particles crowd (DensityModel::Continuity).
+        let (scale, margin) = (params.n0 / params.rho0, clump_margin * params.n0);
+        t.p.par_iter_mut().zip(&t.rho).zip(&t.n).zip(&t.role).for_each(|(((p, rho), n), role)| {
+            *p = if role.has_pressure() { tait_pressure(*rho * scale, &params).max(tait_pressure(*n - margin, &params)) } else { 0.0 };
+        });
+        return;
+    }
     t.p.par_iter_mut().zip(&t.n).zip(&t.free_surface).zip(&t.role).for_each(|(((p, n), fs), role)| {
         *p = if role.has_pressure() && !*fs { tait_pressure(*n, &params) } else { 0.0 };
     });

@@ -1,6 +1,7 @@
 //! One system per physical term, each in a file named after the equation it implements.
 
 pub mod collision;
+pub mod continuity;
 pub mod correction;
 pub mod equation_of_state;
 pub mod free_surface;

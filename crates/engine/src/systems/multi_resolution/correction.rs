@@ -19,6 +19,7 @@ pub const CORRECTION_FULL: f64 = 0.8;
 /// from [`CORRECTION_FROM`] to [`CORRECTION_FULL`]; the identity elsewhere.
 pub fn gradient_correction_matrix(params: Res<MpsParams>, mut table: ResMut<ParticleTable>) {
     let scale = gradient_prefactor(params.n0);
+    let all = params.gradient_correction == GradientCorrection::All;
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
     let (role, level, surface, gain, active) = (&t.role, &t.level, &t.free_surface, &t.gradient_gain, &t.active);
@@ -30,18 +31,25 @@ pub fn gradient_correction_matrix(params: Res<MpsParams>, mut table: ResMut<Part
                 continue;
             }
             *c = DMat2::IDENTITY;
-            if role[i] != Role::Fluid || level[i] == 0 || surface[i] {
+            if role[i] != Role::Fluid || (level[i] == 0 && !all) || surface[i] {
                 continue;
             }
-            let g = gain[i] * scale;
-            let (xx, xy, yy) = (g.x, g.y, g.z);
-            let lambda_min = 0.5 * (xx + yy) - (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
-            let x = ((lambda_min - CORRECTION_FROM) / (CORRECTION_FULL - CORRECTION_FROM)).clamp(0.0, 1.0);
-            let s = x * x * (3.0 - 2.0 * x);
-            if s > 0.0 {
-                let inverse = DMat2::from_cols(DVec2::new(xx, xy), DVec2::new(xy, yy)).inverse();
-                *c = DMat2::IDENTITY + (inverse - DMat2::IDENTITY) * s;
-            }
+            *c = correction_of_gain(gain[i] * scale);
         }
     });
+}
+
+/// `C = I + s (B^-1 - I)` for the gain matrix `B` given as (xx, xy, yy), `s` a smoothstep of
+/// `B`'s smallest eigenvalue from [`CORRECTION_FROM`] to [`CORRECTION_FULL`].
+pub fn correction_of_gain(b: DVec3) -> DMat2 {
+    let (xx, xy, yy) = (b.x, b.y, b.z);
+    let lambda_min = 0.5 * (xx + yy) - (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
+    let x = ((lambda_min - CORRECTION_FROM) / (CORRECTION_FULL - CORRECTION_FROM)).clamp(0.0, 1.0);
+    let s = x * x * (3.0 - 2.0 * x);
+    if s > 0.0 {
+        let inverse = DMat2::from_cols(DVec2::new(xx, xy), DVec2::new(xy, yy)).inverse();
+        DMat2::IDENTITY + (inverse - DMat2::IDENTITY) * s
+    } else {
+        DMat2::IDENTITY
+    }
 }

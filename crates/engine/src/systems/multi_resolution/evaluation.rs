@@ -271,7 +271,8 @@ pub fn number_density_mr(
     let ratio = p.re / p.l0;
     let margin = SKIN * p.re;
     let hydrostatic = p.fictitious_pressure == FictitiousPressure::Hydrostatic;
-    let corrected = p.gradient_correction == GradientCorrection::Coarse;
+    let corrected = p.gradient_correction != GradientCorrection::Off;
+    let correct_finest = p.gradient_correction == GradientCorrection::All;
     // The symmetric form with the correction keeps the two sides' hydrostatic terms apart.
     let split_h = corrected && hydrostatic && p.pressure_gradient == PressureGradientForm::Symmetric;
     let t = &mut *table;
@@ -369,7 +370,7 @@ pub fn number_density_mr(
             let mut n = 0.0;
             // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
-            let wants_gain = corrected && li > 0 && role[i] == Role::Fluid;
+            let wants_gain = corrected && (li > 0 || correct_finest) && role[i] == Role::Fluid;
             let plain = match (own_scale[i] && !hydrostatic, wants_gain) {
                 (false, _) => None,
                 (true, false) => scan.plain::<false>(i, li, blk, &mut gain, own_scale),

@@ -10,7 +10,8 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
     let form = params.pressure_gradient;
     let t = &mut *table;
     let (p, role, level, active) = (&t.p, &t.role, &t.level, &t.active);
-    let corr = (params.gradient_correction == GradientCorrection::Coarse).then_some(&t.gradient_correction);
+    let corr = (params.gradient_correction != GradientCorrection::Off).then_some(&t.gradient_correction);
+    let finest_identity = params.gradient_correction != GradientCorrection::All;
     t.grad_p.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, grad) in out.iter_mut().enumerate() {
             let i = blk.first + k;
@@ -59,9 +60,9 @@ pub fn pressure_gradient_mr(params: Res<MpsParams>, pairs: Res<PairList>, mut ta
                         let (hi, hj) = if hydrostatic { (blk.h[e], blk.hj[e]) } else { (DVec2::ZERO, DVec2::ZERO) };
                         own += g * p[i] + hi;
                         let theirs = g * p[j] + hj;
-                        sum += if level[j] == 0 { theirs } else { c[j] * theirs };
+                        sum += if level[j] == 0 && finest_identity { theirs } else { c[j] * theirs };
                     }
-                    sum + if level[i] == 0 { own } else { c[i] * own }
+                    sum + if level[i] == 0 && finest_identity { own } else { c[i] * own }
                 }
             };
             *grad = sum * scale;

@@ -309,7 +309,7 @@ mod tests {
                 selfs,
                 scales: route_scales(&p, grid, margin),
             };
-            let corrected = p.gradient_correction == GradientCorrection::Coarse;
+            let corrected = p.gradient_correction != GradientCorrection::Off;
             let (mut checked, mut single) = (0, 0);
             for i in (0..t.len()).filter(|&i| !t.role[i].is_ghost() && t.own_scale[i]) {
                 let li = t.level[i] as usize;
