@@ -158,8 +158,8 @@ fn still_water(sets: &[Override], models: &[Model]) -> Result<(), String> {
 fn dam_break(sets: &[Override], models: &[Model], write: bool) -> Result<(), String> {
     let mut runs = Vec::new();
     for &model in models {
-        let (series, rho_g_h) = dam_break_run(model, sets)?;
-        runs.push((model, series, rho_g_h));
+        let (series, median, rho_g_h) = dam_break_run(model, sets)?;
+        runs.push((model, series, median, rho_g_h));
     }
     if !write {
         return Ok(());
@@ -167,13 +167,12 @@ fn dam_break(sets: &[Override], models: &[Model], write: bool) -> Result<(), Str
     let dir = crate::root().join("docs/validation");
     let mut csv = String::from("model,t_s,p_pa,p_over_rho_g_h,median_5ms_over_rho_g_h\n");
     let mut lines = Vec::new();
-    for (model, series, rho_g_h) in &runs {
-        let median = moving_median(series, 0.005);
+    for (model, series, median, rho_g_h) in &runs {
         for (k, &(t, p)) in series.iter().enumerate() {
             let _ = writeln!(csv, "{},{t},{p},{},{}", model.name(), p / rho_g_h, median[k] / rho_g_h);
         }
         let norm: Vec<(f64, f64)> = series.iter().map(|&(t, p)| (t, p / rho_g_h)).collect();
-        let med: Vec<(f64, f64)> = series.iter().zip(&median).map(|(&(t, _), &m)| (t, m / rho_g_h)).collect();
+        let med: Vec<(f64, f64)> = series.iter().zip(median).map(|(&(t, _), &m)| (t, m / rho_g_h)).collect();
         lines.push((format!("{}, every step", model.name()), norm));
         lines.push((format!("{}, 5 ms moving median", model.name()), med));
     }
@@ -190,9 +189,9 @@ fn dam_break(sets: &[Override], models: &[Model], write: bool) -> Result<(), Str
     Ok(())
 }
 
-/// One dam-break run of `model`, printing its figures: the wall sensor's series `(t, P Pa)`
-/// and `rho g H`, Pa.
-fn dam_break_run(model: Model, sets: &[Override]) -> Result<(Vec<(f64, f64)>, f64), String> {
+/// One dam-break run of `model`, printing its figures: the wall sensor's series `(t, P Pa)`,
+/// its 5 ms moving median and `rho g H`, Pa.
+fn dam_break_run(model: Model, sets: &[Override]) -> Result<(Vec<(f64, f64)>, Vec<f64>, f64), String> {
     let scene = load(
         "dam_break.ron",
         model,
@@ -251,7 +250,7 @@ fn dam_break_run(model: Model, sets: &[Override]) -> Result<(Vec<(f64, f64)>, f6
         "at t = {t03:.4} s: {zero} of {interior} interior fluid particles have P = 0 ({:.1} %; {free} of them flagged free surface)",
         100.0 * zero as f64 / interior as f64
     );
-    Ok((series, rho_g_h))
+    Ok((series, median, rho_g_h))
 }
 
 /// The largest sample and its time, and the largest value of the moving median.
@@ -337,13 +336,12 @@ fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String
     let mut lines = Vec::new();
     let mut csv = String::from("model,T,p1_over_rho_g_h,p2_over_rho_g_h\n");
     for &model in models {
-        let (series, time_scale) = impact_run(model, sets, &data)?;
+        let (series, medians) = impact_run(model, sets, &data)?;
         for (a, b) in series[0].iter().zip(&series[1]) {
             let _ = writeln!(csv, "{},{},{},{}", model.name(), a.0, a.1, b.1);
         }
-        for (k, s) in series.iter().enumerate() {
-            let median = moving_median(s, 0.005 * time_scale);
-            lines.push((format!("P{}, {}, 5 ms median", k + 1, model.name()), s.iter().zip(&median).map(|(&(t, _), &m)| (t, m)).collect()));
+        for (k, med) in medians.into_iter().enumerate() {
+            lines.push((format!("P{}, {}, 5 ms median", k + 1, model.name()), med));
         }
     }
     if !write {
@@ -364,9 +362,12 @@ fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String
     Ok(())
 }
 
+/// A sampled series, `(time, value)`.
+type Series = Vec<(f64, f64)>;
+
 /// One run of the impact case with `model`, printing its figures against `data` (P1, P2):
-/// the sensors' series `(T, P / rho g H)` and the time scale `sqrt(g/H)`, 1/s.
-fn impact_run(model: Model, sets: &[Override], data: &[Vec<(f64, f64)>]) -> Result<(Vec<Vec<(f64, f64)>>, f64), String> {
+/// the sensors' series `(T, P / rho g H)` and their 5 ms moving medians, `(T, median)`.
+fn impact_run(model: Model, sets: &[Override], data: &[Series]) -> Result<(Vec<Series>, Vec<Series>), String> {
     // Shorter than any time step: a sample every step.
     let scene = load("dam_break_impact.ron", model, sets, &[("output.every_s", "1e-7")])?;
     let height = scene.fluid_top_m();
@@ -404,6 +405,7 @@ fn impact_run(model: Model, sets: &[Override], data: &[Vec<(f64, f64)>]) -> Resu
         "RMS of median",
         "noise ratio"
     );
+    let mut medians = Vec::new();
     for (k, name) in ["P1", "P2"].iter().enumerate() {
         let (data, s) = (&data[k], &series[k]);
         // The moving median over 5 ms of simulated time, in T.
@@ -424,6 +426,7 @@ fn impact_run(model: Model, sets: &[Override], data: &[Vec<(f64, f64)>]) -> Resu
             "{name:>7} {:>14.3} ({:>5.2}) {:>15.3} / {:<8.3} {:>14.3} ({:>5.2}) {:>13.3} / {:<8.3} {rms:>16.3} {ratio:>12.2}",
             e1.1, e1.0, r1.1, m1.1, e2.1, e2.0, r2.1, m2.1
         );
+        medians.push(med);
     }
-    Ok((series, time_scale))
+    Ok((series, medians))
 }

@@ -30,6 +30,11 @@ fn lead_range(sim: &[(f64, f64)], data: &[(f64, f64)], from: f64) -> (f64, f64) 
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)))
 }
 
+/// Largest distance in `Z` between two front series `(t_s, x_m)` sampled at the same times.
+fn largest_distance(front: &[(f64, f64)], other: &[(f64, f64)]) -> f64 {
+    front.iter().zip(other).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max)
+}
+
 pub fn run(_args: &[String]) -> Result<(), String> {
     let root = crate::root();
     let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
@@ -119,7 +124,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             let zt = front_dimensionless(&front, A, G);
             let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
             let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-            let dev = front.iter().zip(front_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+            let dev = largest_distance(&front, front_sr);
             println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
         }
     }
@@ -146,7 +151,7 @@ pub fn run(_args: &[String]) -> Result<(), String> {
                 "-".to_string()
             }
             Some(f) => {
-                format!("{:.3}", front.iter().zip(f).map(|((_, a), (_, b)): (&(f64, f64), &(f64, f64))| (a - b).abs() / A).fold(0.0, f64::max))
+                format!("{:.3}", largest_distance(&front, f))
             }
         };
         println!("{name:>20} {particles:>10} {steps:>8} {wall:>9.1} {rm:>14.3} {rk:>14.3} {:>14.3}, {am:.3} {dev:>16}", sm);

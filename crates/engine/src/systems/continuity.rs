@@ -1,5 +1,6 @@
 //! Density by the continuity equation (`DensityModel::Continuity`, not in the paper): each
-//! particle carries a density `rho_i` (the [`Density`] component), advanced every step by
+//! particle carries a density `rho_i` (the [`Density`] component; walls and ghosts keep their
+//! starting one, which nothing reads), a fluid particle's advanced every step by
 //!
 //! `d rho_i / dt = -rho_i div(u)_i + delta c s_i lap(rho - rho_H)_i`
 //!
@@ -23,7 +24,7 @@
 //! "Pressure quality".
 
 use crate::components::{Density, Role};
-use crate::neighbours::{BLOCK, PairList, ParticleTable, walk_in_binning_order};
+use crate::neighbours::{BLOCK, PairBlock, PairList, ParticleTable, walk_in_binning_order};
 use crate::params::{DIM, MpsParams, SimClock};
 use crate::scene::{DensityModel, Scene};
 use bevy_ecs::prelude::*;
@@ -60,7 +61,28 @@ pub fn write_back_density(table: Res<ParticleTable>, mut particles: Query<(Entit
     }
 }
 
-/// Advances every non-ghost slot's density over the step's `dt` (module docs).
+/// The gradient's pair factor `g_ij` of pair entry `e` of `blk` for the slot at `xi`: the stored
+/// one in a multi-resolution scene, `r_ij w_ij / r_ij^2` otherwise.
+#[inline]
+fn pair_factor(blk: &PairBlock, e: usize, pos: &[DVec2], xi: DVec2, multi: bool) -> DVec2 {
+    if multi {
+        blk.g[e]
+    } else {
+        let r = pos[blk.j[e] as usize] - xi;
+        r * (blk.w[e] / r.length_squared())
+    }
+}
+
+/// The spacing slot `i`'s pair terms were evaluated at this step, m: `l0`, or its scale
+/// level's in a multi-resolution scene.
+#[inline]
+fn pair_spacing(params: &MpsParams, t: &ParticleTable, i: usize, multi: bool) -> f64 {
+    if multi { params.spacing(t.scale_level[i]) } else { params.l0 }
+}
+
+/// Advances every fluid slot's density over the step's `dt` (module docs). Walls and ghosts
+/// keep theirs: a wall's pressure comes from its fluid ([`wall_pressure_from_fluid`]), and
+/// the diffusive term is between fluid particles, so no one reads it.
 pub fn continuity_density(
     params: Res<MpsParams>,
     clock: Res<SimClock>,
@@ -82,7 +104,7 @@ pub fn continuity_density(
     out.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         for (k, r_new) in out.iter_mut().enumerate() {
             let i = blk.first + k;
-            if role[i].is_ghost() {
+            if role[i] != Role::Fluid {
                 *r_new = rho[i];
                 continue;
             }
@@ -90,23 +112,15 @@ pub fn continuity_density(
             let (xi, ui) = (pos[i], vel[i]);
             let mut div = 0.0;
             let mut lap = 0.0;
-            let fluid_i = role[i] == Role::Fluid;
             for e in a..b {
                 let j = blk.j[e] as usize;
-                let g = if multi {
-                    blk.g[e]
-                } else {
-                    let r = pos[j] - xi;
-                    r * (blk.w[e] / r.length_squared())
-                };
-                div += (vel[j] - ui).dot(g);
-                if fluid_i && role[j] == Role::Fluid {
+                div += (vel[j] - ui).dot(pair_factor(blk, e, pos, xi, multi));
+                if role[j] == Role::Fluid {
                     lap += (rho[j] - rho[i] - hydro.dot(pos[j] - xi)) * blk.w[e];
                 }
             }
             div *= div_scale;
-            // The pair's scale: l0, or the spacing the slot's pair terms were evaluated at.
-            let s = if multi { params.spacing(t.scale_level[i]) } else { params.l0 };
+            let s = pair_spacing(&params, t, i, multi);
             let lambda = params.lambda * (s / params.l0).powi(2);
             let diffusive = diffusion * c * s * 2.0 * DIM / (lambda * params.n0) * lap;
             *r_new = rho[i] + dt * (-rho[i] * div + diffusive);
@@ -212,8 +226,8 @@ pub fn artificial_viscosity(
             }
             let (a, b) = (blk.offsets[k] as usize, blk.offsets[k + 1] as usize);
             let (xi, ui) = (pos[i], vel[i]);
-            // The wall's normal as the particle sees it: towards the fluid, from its wall
-            // neighbours (zero away from walls).
+            // The wall's normal as the particle sees it: the weighted direction of its wall
+            // neighbours (zero away from walls; its sign does not matter below).
             let mut towards_wall = DVec2::ZERO;
             for e in a..b {
                 let j = blk.j[e] as usize;
@@ -229,16 +243,15 @@ pub fn artificial_viscosity(
                     continue;
                 }
                 let r = pos[j] - xi;
-                let r2 = r.length_squared();
-                let g = if multi { blk.g[e] } else { r * (blk.w[e] / r2) };
+                let g = pair_factor(blk, e, pos, xi, multi);
                 let du = vel[j] - ui;
                 // A wall pair damps the motion across the wall only: sliding along it is free
                 // (with the whole relative velocity the floor drags the front back, 0.28 in Z
                 // at 0.25 s of the paper dam break).
                 let du = if role[j] == Role::Fluid { du } else { normal * du.dot(normal) };
-                sum += g * (du.dot(r) / r2);
+                sum += g * (du.dot(r) / r.length_squared());
             }
-            let s = if multi { params.spacing(t.scale_level[i]) } else { params.l0 };
+            let s = pair_spacing(&params, t, i, multi);
             *o = sum * (scale * s * dt);
         }
     });
