@@ -166,6 +166,12 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
 }
 
 pub fn run(args: &[String]) -> std::result::Result<(), String> {
+    if args.first().map(String::as_str) == Some("--scale") {
+        return run_scale(&args[1..]);
+    }
+    if args.first().map(String::as_str) == Some("--scale-case") {
+        return run_scale_case(&args[1..]);
+    }
     let steps = steps_arg(args, 3000)?;
     let path = crate::root().join("scenes/dam_break.ron");
     let scene = Scene::load(&path).map_err(|e| e.to_string())?;
@@ -243,4 +249,87 @@ pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
         return Err("the repeated calls changed the number densities: the kernel is not what the step ran".into());
     }
     Ok(())
+}
+
+/// The spacing divisors of `bench --scale`: the dam break at `l0`, `l0/2`, `l0/4`, `l0/8`.
+const SCALES: [u32; 4] = [1, 2, 4, 8];
+
+/// `cargo xtask bench --scale [--steps N]`: the paper dam break at `l0`, `l0/2`, `l0/4` and
+/// `l0/8` (about 15 k, 55 k, 210 k and 850 k particles), N steps each (default 200) after 20
+/// warm-up steps, on 2 threads: particle-steps/s, its ratio to the `l0` case's, the peak
+/// resident memory per particle, and the stage shares. Each case runs in a process of its own
+/// (this program again, `--scale-case`), so that its peak memory is its own.
+fn run_scale(args: &[String]) -> std::result::Result<(), String> {
+    let steps = steps_arg(args, 200)?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    println!("dam_break at l0/k, {steps} steps after 20 warm-up steps, 2 threads, each case in its own process");
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for k in SCALES {
+        let out = std::process::Command::new(&exe)
+            .args(["bench", "--scale-case", &k.to_string(), "--steps", &steps.to_string()])
+            .output()
+            .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        if !out.status.success() {
+            return Err(format!("l0/{k}: {}{}", text, String::from_utf8_lossy(&out.stderr)));
+        }
+        let line = text.lines().find_map(|l| l.strip_prefix("case ")).ok_or_else(|| format!("l0/{k}: no result in {text}"))?;
+        rows.push(line.split_whitespace().map(str::to_owned).collect());
+    }
+    let num = |r: &Vec<String>, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
+    let base = num(&rows[0], 3);
+    println!("{:>6} {:>10} {:>9} {:>10} {:>18} {:>10} {:>12} {:>14}", "l0/k", "particles", "steps", "wall [s]", "particle-steps/s", "vs l0", "peak [MB]", "bytes/particle");
+    for r in &rows {
+        let (particles, peak_kb) = (num(r, 1), num(r, 4));
+        println!(
+            "{:>6} {:>10} {:>9} {:>10.2} {:>18.3e} {:>10.2} {:>12.0} {:>14.0}",
+            format!("1/{}", r[0]),
+            r[1],
+            r[2],
+            num(r, 5),
+            num(r, 3),
+            num(r, 3) / base,
+            peak_kb / 1024.0,
+            peak_kb * 1024.0 / particles
+        );
+    }
+    println!("\nper-stage share of the step time:");
+    print!("{:>20}", "stage");
+    for k in SCALES {
+        print!(" {:>9}", format!("l0/{k}"));
+    }
+    println!();
+    for (s, stage) in mrmps_engine::schedule::MpsStep::ALL.iter().enumerate() {
+        print!("{:>20}", stage.name());
+        for r in &rows {
+            print!(" {:>8.1}%", num(r, 6 + s));
+        }
+        println!();
+    }
+    Ok(())
+}
+
+/// One case of [`run_scale`]: prints `case K PARTICLES STEPS RATE PEAK_KB WALL SHARES...`.
+fn run_scale_case(args: &[String]) -> std::result::Result<(), String> {
+    let k: u32 = args.first().and_then(|s| s.parse().ok()).filter(|k| *k >= 1).ok_or("--scale-case takes a divisor >= 1")?;
+    let steps = steps_arg(&args[1..], 200)?;
+    let mut scene = Scene::load(&crate::root().join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
+    scene.numerics.spacing_m /= k as f64;
+    let mut sim = Simulation::new(&scene, 2)?;
+    timed(&mut sim, |s| s.steps() < 20)?;
+    let r = timed(&mut sim, |s| s.steps() < 20 + steps)?;
+    let rate = r.particles as f64 * r.steps as f64 / r.wall;
+    let total: f64 = r.stages.iter().map(|(_, t)| t).sum();
+    print!("case {k} {} {} {rate} {} {}", r.particles, r.steps, peak_resident_kb().unwrap_or(f64::NAN), r.wall);
+    for (_, t) in &r.stages {
+        print!(" {}", 100.0 * t / total);
+    }
+    println!();
+    Ok(())
+}
+
+/// The process's peak resident memory, kB (Linux: `VmHWM` in /proc/self/status).
+fn peak_resident_kb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }

@@ -107,23 +107,33 @@ pub fn advance_clock(
     }
 }
 
+/// Slots per task of the parallel passes over the table here: each is a plain loop, a few
+/// flops per slot.
+const CHUNK: usize = 4096;
+
 /// Health numbers of the fluid in `table`.
 pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
-    // One sequential pass: a few flops per particle, cheaper than a parallel dispatch.
+    use rayon::prelude::*;
+    // Largest speed squared, smallest and largest n/n0, largest pressure. Each is an extreme,
+    // exact in any order, so the parallel reduction gives the serial loop's numbers.
+    type Extremes = (f64, f64, f64, f64);
     let inv_n0 = 1.0 / params.n0;
-    let mut s = StepStats { max_speed: 0.0, min_n_ratio: f64::INFINITY, max_n_ratio: 0.0, max_pressure: 0.0 };
-    let mut max_speed2: f64 = 0.0;
-    for i in 0..table.len() {
-        if table.role[i] == Role::Fluid {
-            let r = table.n[i] * inv_n0;
-            max_speed2 = max_speed2.max(table.vel[i].length_squared());
-            s.min_n_ratio = s.min_n_ratio.min(r);
-            s.max_n_ratio = s.max_n_ratio.max(r);
-            s.max_pressure = s.max_pressure.max(table.p[i]);
-        }
-    }
-    s.max_speed = max_speed2.sqrt();
-    s
+    let none: Extremes = (0.0, f64::INFINITY, 0.0, 0.0);
+    let join = |a: Extremes, b: Extremes| (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3));
+    let (speed2, n_min, n_max, p_max) = (0..table.len().div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut acc = none;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(table.len()) {
+                if table.role[i] == Role::Fluid {
+                    let r = table.n[i] * inv_n0;
+                    acc = join(acc, (table.vel[i].length_squared(), r, r, table.p[i]));
+                }
+            }
+            acc
+        })
+        .reduce(|| none, join);
+    StepStats { max_speed: speed2.sqrt(), min_n_ratio: n_min, max_n_ratio: n_max, max_pressure: p_max }
 }
 
 /// `n / n0` beyond which a fluid particle counts as crushed (a weakly compressible run stays
@@ -149,7 +159,9 @@ pub fn check_health(
     let c2 = params.sound_speed * params.sound_speed;
     let crushed = CRUSHED_N_RATIO * params.n0;
     let shift = bodies.displacements(clock.time);
-    let bad = (0..table.len()).find(|&i| {
+    // The lowest slot at fault, whatever the thread count.
+    use rayon::prelude::*;
+    let bad_in = |i: usize| {
         table.role[i] == Role::Fluid
             && !(table.pos[i].is_finite()
                 && table.vel[i].is_finite()
@@ -159,7 +171,9 @@ pub fn check_health(
                 && bodies.inside(table.pos[i], &shift, domain.wall_tolerance).is_none()
                 && table.vel[i].length_squared() <= c2
                 && table.n[i] <= crushed)
-    });
+    };
+    let bad =
+        (0..table.len().div_ceil(CHUNK)).into_par_iter().filter_map(|c| (c * CHUNK..((c + 1) * CHUNK).min(table.len())).find(|&i| bad_in(i))).min();
     if let Some(i) = bad {
         let (x, u) = (table.pos[i], table.vel[i]);
         // A non-finite value spreads down the step (pressure -> velocity -> position): the

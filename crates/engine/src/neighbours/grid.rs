@@ -38,6 +38,13 @@ impl GridLevel {
         ((q.x.max(0.0) as u32).min(self.full.0 - 1), (q.y.max(0.0) as u32).min(self.full.1 - 1))
     }
 
+    /// Global cell of the domain lattice's cell `(cx, cy)`, clamped to the window.
+    #[inline]
+    fn global_cell(&self, cx: u32, cy: u32) -> u32 {
+        let (x, y) = (cx.saturating_sub(self.offset.0).min(self.nx - 1), cy.saturating_sub(self.offset.1).min(self.ny - 1));
+        self.first + y * self.nx + x
+    }
+
     /// Window cell coordinates of `p`, clamped to the window. Every slot of the level lies in
     /// it; a point outside it is given the nearest window cell, and a scan of the cells
     /// around that covers every window cell of the scan around its own (those outside the
@@ -88,13 +95,18 @@ impl CellGrid {
     /// Fits every level's window to the cells of its slots' positions (`level[k]`, `pos[k]`)
     /// and renumbers the cells. Cells keep their order (level, then row, then column), so the
     /// slots sort exactly as on the whole domain's grid.
-    pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2]) {
+    ///
+    /// Leaves each slot's global cell in `keys` (what [`CellGrid::index_in`] gives after the
+    /// fit), its lattice cell computed once for both.
+    pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2], keys: &mut Vec<u32>, coords: &mut Vec<(u32, u32)>) {
         let n = self.levels.len();
         let mut lo = vec![(u32::MAX, u32::MAX); n];
         let mut hi = vec![(0u32, 0u32); n];
+        coords.clear();
         for (l, p) in level.iter().zip(pos) {
             let l = *l as usize;
             let (cx, cy) = self.levels[l].lattice_coords(*p);
+            coords.push((cx, cy));
             lo[l] = (lo[l].0.min(cx), lo[l].1.min(cy));
             hi[l] = (hi[l].0.max(cx), hi[l].1.max(cy));
         }
@@ -110,6 +122,8 @@ impl CellGrid {
             first += g.nx * g.ny;
         }
         self.cell_start.resize(first as usize + 1, 0);
+        keys.clear();
+        keys.extend(level.iter().zip(coords.iter()).map(|(l, &(cx, cy))| self.levels[*l as usize].global_cell(cx, cy)));
     }
 
     /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).
@@ -162,8 +176,8 @@ impl CellGrid {
     #[inline]
     pub fn index_in(&self, level: usize, p: DVec2) -> u32 {
         let g = &self.levels[level];
-        let (cx, cy) = g.coords(p);
-        g.first + cy * g.nx + cx
+        let (cx, cy) = g.lattice_coords(p);
+        g.global_cell(cx, cy)
     }
 
     /// Global cell of `p` on the finest level.
@@ -180,6 +194,32 @@ impl CellGrid {
         let g = &self.levels[level];
         let local = c - g.first;
         self.scan(level, local % g.nx, local / g.nx, REACH, f);
+    }
+
+    /// The slots that [`CellGrid::for_each_around`] visits, as the ranges of its rows (each
+    /// row's cells are contiguous slots; rows outside the window are empty ranges), in the
+    /// same order, and how many slots they hold in all: a pair loop can size its output
+    /// before it scans.
+    #[inline]
+    pub fn rows_around(&self, c: u32) -> ([std::ops::Range<usize>; 2 * REACH as usize + 1], usize) {
+        let level = self.levels.iter().rposition(|g| g.first <= c).unwrap_or(0);
+        let g = &self.levels[level];
+        let local = c - g.first;
+        let (cx, cy) = (local % g.nx, local / g.nx);
+        let x0 = cx.saturating_sub(REACH);
+        let x1 = (cx + REACH).min(g.nx - 1);
+        let y0 = cy.saturating_sub(REACH);
+        let y1 = (cy + REACH).min(g.ny - 1);
+        let mut rows: [std::ops::Range<usize>; 2 * REACH as usize + 1] = Default::default();
+        let mut total = 0;
+        for (k, y) in (y0..=y1).enumerate() {
+            let row = g.first + y * g.nx;
+            let start = self.cell_start[(row + x0) as usize] as usize;
+            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
+            rows[k] = start..end;
+            total += end - start;
+        }
+        (rows, total)
     }
 
     /// Calls `f(slot)` for every slot binned on `level` within `reach` cells of the level's

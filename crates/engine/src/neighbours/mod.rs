@@ -42,7 +42,7 @@ pub const BLOCK: usize = 256;
 /// the end) and `sorted_at[k]`, entry `k`'s sorted position. Entries keep their relative order
 /// within a cell, so the result depends only on the keys and their order (deterministic
 /// whatever the thread count).
-fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>) {
+fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>, next: &mut Vec<u32>) {
     cell_start.clear();
     cell_start.resize(cells + 1, 0);
     for &k in keys {
@@ -51,7 +51,10 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
     for c in 0..cells {
         cell_start[c + 1] += cell_start[c];
     }
-    let mut next: Vec<u32> = cell_start[..cells].to_vec();
+    // Scratch kept between calls: a fresh vector of a cell count's size every step was mapped
+    // and zeroed page by page.
+    next.clear();
+    next.extend_from_slice(&cell_start[..cells]);
     sorted_at.clear();
     sorted_at.extend(keys.iter().map(|&k| {
         let at = next[k as usize];
@@ -62,13 +65,11 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
 
 /// Sorts `table` in place by the grid cell of each slot's current position and rebuilds the
 /// grid's cell ranges. `sorted_at` is scratch space.
-fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, sorted_at: &mut Vec<u32>) {
+fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut SortScratch) {
     let n = table.len();
-    grid.fit(&table.level, &table.pos);
-    for slot in 0..n {
-        table.cell[slot] = grid.index_in(table.level[slot] as usize, table.pos[slot]);
-    }
-    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, sorted_at);
+    grid.fit(&table.level, &table.pos, &mut table.cell, &mut scratch.coords);
+    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, &mut scratch.order, &mut scratch.next);
+    let sorted_at = &scratch.order;
     // `order[new] = old`, to gather each array in the new order.
     let mut order = vec![0u32; n];
     for (old, &new) in sorted_at.iter().enumerate() {
@@ -103,6 +104,10 @@ fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
 pub struct SortScratch {
     /// Sorted position of each entry (`counting_sort`).
     order: Vec<u32>,
+    /// Next sorted position per cell (`counting_sort`).
+    next: Vec<u32>,
+    /// Lattice cell of each entry (`CellGrid::fit`).
+    coords: Vec<(u32, u32)>,
     key: Vec<u32>,
     entity: Vec<Entity>,
     role: Vec<Role>,
@@ -131,21 +136,17 @@ pub fn bin_particles(
     s.level.clear();
     s.pos.clear();
     s.vel.clear();
-    s.key.clear();
-    for (e, p, v, r, l) in &particles {
-        s.entity.push(e);
-        s.role.push(*r);
-        s.level.push(l.0);
-        s.pos.push(p.0);
-        s.vel.push(v.0);
+    for (e, p, v, r, l) in particles.contiguous_iter().expect("particle components are stored in tables") {
+        s.entity.extend_from_slice(e);
+        s.role.extend_from_slice(r);
+        s.level.extend(l.iter().map(|l| l.0));
+        s.pos.extend(p.iter().map(|p| p.0));
+        s.vel.extend(v.iter().map(|v| v.0));
     }
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
-    grid.fit(&s.level, &s.pos);
-    for (l, p) in s.level.iter().zip(&s.pos) {
-        s.key.push(grid.index_in(*l as usize, *p));
-    }
+    grid.fit(&s.level, &s.pos, &mut s.key, &mut s.coords);
     let n = s.pos.len();
-    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order);
+    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order, &mut s.next);
     grid.builds += 1;
     let t = &mut *table;
     t.entity.resize(n, Entity::PLACEHOLDER);
@@ -166,6 +167,7 @@ pub fn bin_particles(
         t.slot_of_query[q] = slot as u32;
     }
     t.binned_at.clone_from(&t.pos);
+    t.predicted_move_m = 0.0;
     if grid.levels.len() > 1 {
         grid.build_counts();
     }
@@ -181,8 +183,12 @@ pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut 
     use rayon::prelude::*;
     let limit = 0.5 * SKIN * params.re;
     let moved = table.pos.par_iter().zip(table.binned_at.par_iter()).map(|(p, b)| (*p - *b).length_squared()).reduce(|| 0.0, f64::max);
+    let table = &mut *table;
     if moved > limit * limit {
-        sort_by_cell(&mut table, &mut grid, &mut scratch.order);
+        sort_by_cell(table, &mut grid, &mut scratch);
+        table.predicted_move_m = 0.0;
+    } else {
+        table.predicted_move_m = moved.sqrt();
     }
 }
 

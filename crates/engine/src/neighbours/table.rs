@@ -68,6 +68,10 @@ pub struct ParticleTable {
     pub cell: Vec<u32>,
     /// Position at binning, m (for the skin check).
     pub binned_at: Vec<DVec2>,
+    /// The largest distance a slot moved between its binning and the end of the prediction
+    /// (the positions the step's pair list is built at), m: set by [`guard_skin`] (0 when it
+    /// bins again) and by [`bin_particles`].
+    pub predicted_move_m: f64,
     /// Slot of the k-th particle in component-query order (to write results back).
     pub slot_of_query: Vec<u32>,
 }
@@ -95,11 +99,16 @@ pub fn walk_in_binning_order<T>(
     items: impl Iterator<Item = (Entity, T)>,
     mut f: impl FnMut(usize, T),
 ) -> bool {
-    for (q, (e, item)) in items.enumerate() {
-        match slot_of_query.get(q) {
-            Some(&slot) if entity[slot as usize] == e => f(slot as usize, item),
-            _ => return false,
+    // Internal iteration (`for_each`): a query's `fold` walks its tables directly, about
+    // twice as fast as calling `next` per item. After a mismatch the rest is only skipped.
+    let mut ok = true;
+    items.enumerate().for_each(|(q, (e, item))| {
+        if ok {
+            match slot_of_query.get(q) {
+                Some(&slot) if entity[slot as usize] == e => f(slot as usize, item),
+                _ => ok = false,
+            }
         }
-    }
-    true
+    });
+    ok
 }

@@ -3,7 +3,7 @@
 //! particles' components.
 
 use crate::components::{FreeSurface, NumberDensity, Position, Pressure, Role, Velocity};
-use crate::neighbours::{ParticleTable, walk_in_binning_order};
+use crate::neighbours::ParticleTable;
 use crate::params::{MpsParams, SimClock};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
@@ -23,29 +23,55 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 }
 
 /// Writes the table back into the components (positions, velocities, pressure, number density,
-/// free-surface flag). Walks the query in the order [`crate::neighbours::bin_particles`] read it.
+/// free-surface flag), table by table of the ECS storage, each table's rows in parallel: the
+/// `k`-th particle of the query is the one binned into slot `slot_of_query[k]` (the same
+/// order [`crate::neighbours::bin_particles`] read them in).
 pub fn write_back(
     table: Res<ParticleTable>,
     mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
     mut ecs: ResMut<crate::timers::EcsCopyTimes>,
 ) {
     let start = std::time::Instant::now();
-    type Row<'a> = (Mut<'a, Position>, Mut<'a, Velocity>, Mut<'a, Pressure>, Mut<'a, NumberDensity>, Mut<'a, FreeSurface>);
+    let t = &*table;
+    let mut first = 0;
+    let mut in_order = true;
     // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
     // setting five ticks per particle cost about as much as the copy itself.
-    let copy = |s: usize, (mut x, mut u, mut p, mut n, mut fs): Row| {
-        x.bypass_change_detection().0 = table.pos[s];
-        u.bypass_change_detection().0 = table.vel[s];
-        p.bypass_change_detection().0 = table.p[s];
-        n.bypass_change_detection().0 = table.n[s];
-        fs.bypass_change_detection().0 = table.free_surface[s];
-    };
-    let rows = particles.iter_mut().map(|(e, x, u, p, n, fs)| (e, (x, u, p, n, fs)));
-    if !walk_in_binning_order(&table.slot_of_query, &table.entity, rows, copy) {
+    for (entities, mut x, mut u, mut p, mut n, mut fs) in particles.contiguous_iter_mut().expect("particle components are stored in tables") {
+        let rows = entities.len();
+        let Some(slots) = t.slot_of_query.get(first..first + rows) else {
+            in_order = false;
+            break;
+        };
+        first += rows;
+        let columns = (
+            entities.par_iter(),
+            slots.par_iter(),
+            x.bypass_change_detection().par_iter_mut(),
+            u.bypass_change_detection().par_iter_mut(),
+            p.bypass_change_detection().par_iter_mut(),
+            n.bypass_change_detection().par_iter_mut(),
+            fs.bypass_change_detection().par_iter_mut(),
+        );
+        // Each row is written only if it is the particle binned there; `all` stops at the
+        // first that is not (the particle set changed within the step).
+        in_order &= columns.into_par_iter().with_min_len(1024).all(|(e, &s, x, u, p, n, fs)| {
+            let s = s as usize;
+            if t.entity[s] != *e {
+                return false;
+            }
+            (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
+            true
+        });
+        if !in_order {
+            break;
+        }
+    }
+    if !in_order || first != t.len() {
         // Only if something changed the particle set within the step: slower but correct.
-        for s in 0..table.len() {
-            if let Ok((_, x, u, p, n, fs)) = particles.get_mut(table.entity[s]) {
-                copy(s, (x, u, p, n, fs));
+        for s in 0..t.len() {
+            if let Ok((_, mut x, mut u, mut p, mut n, mut fs)) = particles.get_mut(t.entity[s]) {
+                (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
             }
         }
     }

@@ -19,29 +19,48 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
     pairs.blocks.par_iter_mut().zip(t.n.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (blk, n_out))| {
         blk.first = b * BLOCK;
         blk.offsets.clear();
-        blk.j.clear();
-        blk.w.clear();
         blk.offsets.push(0);
+        // Entries used so far; `j` and `w` are longer while the block fills (see below).
+        let mut used = 0;
         for (k, n_i) in n_out.iter_mut().enumerate() {
             let i = blk.first + k;
             // Ghosts only lend number density to others; theirs is never used.
             if !role[i].is_ghost() {
                 let xi = pos[i];
-                let mut sum = 0.0;
-                grid.for_each_around(cell[i], |j| {
-                    let d2 = (pos[j] - xi).length_squared();
-                    if d2 < re2 && j != i {
-                        let w = weight(d2.sqrt(), re);
-                        blk.j.push(j as u32);
-                        blk.w.push(w);
-                        sum += w;
+                let (rows, candidates) = grid.rows_around(cell[i]);
+                if blk.j.len() < used + candidates {
+                    blk.j.resize(used + candidates, 0);
+                    blk.w.resize(used + candidates, 0.0);
+                }
+                // Two passes: the candidates within `re` are kept without a branch on the
+                // distance (each candidate is written and the end moves on only if it is a
+                // neighbour), their squared distance stored in `w`; then the weights. Once the
+                // particles are disordered, a branch per candidate is mispredicted so often
+                // that this loop cost twice as much at t = 0.1 s as on the initial lattice.
+                let (js, ws) = (&mut blk.j[used..used + candidates], &mut blk.w[used..used + candidates]);
+                let mut m = 0;
+                for row in rows {
+                    for (s, x) in row.clone().zip(&pos[row]) {
+                        let d2 = (*x - xi).length_squared();
+                        js[m] = s as u32;
+                        ws[m] = d2;
+                        m += (d2 < re2 && s != i) as usize;
                     }
-                });
+                }
+                let start = used;
+                used += m;
+                let mut sum = 0.0;
+                for w in &mut blk.w[start..used] {
+                    *w = weight(w.sqrt(), re);
+                    sum += *w;
+                }
                 *n_i = sum;
             } else {
                 *n_i = 0.0;
             }
-            blk.offsets.push(blk.j.len() as u32);
+            blk.offsets.push(used as u32);
         }
+        blk.j.truncate(used);
+        blk.w.truncate(used);
     });
 }

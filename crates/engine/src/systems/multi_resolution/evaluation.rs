@@ -131,21 +131,33 @@ impl Scan<'_> {
         // Summed in locals (the caller's gain is zero on entry: the same bits).
         let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
         let role = self.role;
+        // Two passes, as in the single-resolution loop (`number_density_eq3`): the candidates
+        // within `re_f` are kept without a branch on the distance (each is pushed, and
+        // dropped again unless it is within), then their terms, in the same order.
+        let start = out.j.len();
         self.grid.for_each_on_level_near(li, bi, cells, |j| {
+            let within = (pos[j] - xi).length_squared() < re2 && j != i;
+            out.j.push(j as u32);
+            let kept = out.j.len() - usize::from(!within);
+            out.j.truncate(kept);
+        });
+        let mut kept = start;
+        for e in start..out.j.len() {
+            let j = out.j[e] as usize;
             let r = pos[j] - xi;
-            if j != i
-                && let Some((w, g)) = standard_term(r, re_f, re2)
-            {
+            if let Some((w, g)) = standard_term(r, re_f, re2) {
                 sum += w;
                 if GAIN && !role[j].is_ghost() {
                     b += outer(r, g);
                 }
                 single &= own_scale[j];
-                out.j.push(j as u32);
+                out.j[kept] = j as u32;
                 out.w.push(w);
                 out.g.push(g);
+                kept += 1;
             }
-        });
+        }
+        out.j.truncate(kept);
         if GAIN {
             *gain += b;
         }
