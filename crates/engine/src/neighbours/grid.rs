@@ -99,17 +99,32 @@ impl CellGrid {
     /// Leaves each slot's global cell in `keys` (what [`CellGrid::index_in`] gives after the
     /// fit), its lattice cell computed once for both.
     pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2], keys: &mut Vec<u32>, coords: &mut Vec<(u32, u32)>) {
+        use rayon::prelude::*;
         let n = self.levels.len();
-        let mut lo = vec![(u32::MAX, u32::MAX); n];
-        let mut hi = vec![(0u32, 0u32); n];
-        coords.clear();
-        for (l, p) in level.iter().zip(pos) {
-            let l = *l as usize;
-            let (cx, cy) = self.levels[l].lattice_coords(*p);
-            coords.push((cx, cy));
-            lo[l] = (lo[l].0.min(cx), lo[l].1.min(cy));
-            hi[l] = (hi[l].0.max(cx), hi[l].1.max(cy));
-        }
+        // In runs of `BINNING_RUN` slots in parallel (a small scene is one run, on one thread):
+        // each run's lattice cells and its lowest and highest per level, extremes that are
+        // exact in any order.
+        type Boxes = Vec<((u32, u32), (u32, u32))>;
+        let empty = || -> Boxes { vec![((u32::MAX, u32::MAX), (0, 0)); n] };
+        coords.resize(pos.len(), (0, 0));
+        let levels = &self.levels;
+        let boxes = coords
+            .par_chunks_mut(BINNING_RUN)
+            .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
+            .map(|(out, (ls, ps))| {
+                let mut b = empty();
+                for (c, (l, p)) in out.iter_mut().zip(ls.iter().zip(ps)) {
+                    let l = *l as usize;
+                    let (cx, cy) = levels[l].lattice_coords(*p);
+                    *c = (cx, cy);
+                    let (lo, hi) = &mut b[l];
+                    *lo = (lo.0.min(cx), lo.1.min(cy));
+                    *hi = (hi.0.max(cx), hi.1.max(cy));
+                }
+                b
+            })
+            .reduce(empty, |a, b| a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect());
+        let (lo, hi): (Vec<(u32, u32)>, Vec<(u32, u32)>) = boxes.into_iter().unzip();
         let mut first = 0;
         for (l, g) in self.levels.iter_mut().enumerate() {
             if lo[l].0 == u32::MAX {
@@ -122,8 +137,11 @@ impl CellGrid {
             first += g.nx * g.ny;
         }
         self.cell_start.resize(first as usize + 1, 0);
-        keys.clear();
-        keys.extend(level.iter().zip(coords.iter()).map(|(l, &(cx, cy))| self.levels[*l as usize].global_cell(cx, cy)));
+        keys.resize(pos.len(), 0);
+        let levels = &self.levels;
+        keys.par_iter_mut().zip(level.par_iter().zip(coords.par_iter())).with_min_len(BINNING_RUN).for_each(|(k, (l, &(cx, cy)))| {
+            *k = levels[*l as usize].global_cell(cx, cy);
+        });
     }
 
     /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).

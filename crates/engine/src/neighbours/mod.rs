@@ -22,6 +22,7 @@ use crate::components::{Level, Position, Role, Velocity};
 use crate::params::{Domain, MpsParams};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use rayon::prelude::*;
 
 mod grid;
 mod pairs;
@@ -36,6 +37,11 @@ pub const SKIN: f64 = 0.1;
 
 /// Particles per block of the parallel pair loops.
 pub const BLOCK: usize = 256;
+
+/// Slots per task of the binning's parallel passes: they are a few operations per slot, so a
+/// scene of the paper's size (15 thousand) is one task (on 2 threads, splitting it measured no
+/// faster: waking the second thread costs what it saves), and a large one is split.
+pub const BINNING_RUN: usize = 1 << 15;
 
 /// The one counting sort of the binning, stable: from the cell `keys[k]` of each entry (of
 /// `cells` cells) fills `cell_start` (the first sorted position of each cell, and the total at
@@ -108,6 +114,8 @@ pub struct SortScratch {
     next: Vec<u32>,
     /// Lattice cell of each entry (`CellGrid::fit`).
     coords: Vec<(u32, u32)>,
+    /// Entry of each sorted position (the inverse of `order`).
+    entry_of: Vec<u32>,
     key: Vec<u32>,
     entity: Vec<Entity>,
     role: Vec<Role>,
@@ -131,17 +139,30 @@ pub fn bin_particles(
     let s = &mut *scratch;
     let grid = &mut *grid;
     let copy_start = std::time::Instant::now();
-    s.entity.clear();
-    s.role.clear();
-    s.level.clear();
-    s.pos.clear();
-    s.vel.clear();
-    for (e, p, v, r, l) in particles.contiguous_iter().expect("particle components are stored in tables") {
-        s.entity.extend_from_slice(e);
-        s.role.extend_from_slice(r);
-        s.level.extend(l.iter().map(|l| l.0));
-        s.pos.extend(p.iter().map(|p| p.0));
-        s.vel.extend(v.iter().map(|v| v.0));
+    // Table by table of the ECS storage, each column as a slice, copied in parallel when the
+    // scene is large.
+    let tables: Vec<_> = particles.contiguous_iter().expect("particle components are stored in tables").collect();
+    let n: usize = tables.iter().map(|(e, ..)| e.len()).sum();
+    s.entity.resize(n, Entity::PLACEHOLDER);
+    s.role.resize(n, Role::Ghost);
+    s.level.resize(n, 0);
+    s.pos.resize(n, DVec2::ZERO);
+    s.vel.resize(n, DVec2::ZERO);
+    let mut first = 0;
+    for (e, p, v, r, l) in tables {
+        let rows = first..first + e.len();
+        first = rows.end;
+        let columns = (
+            s.entity[rows.clone()].par_iter_mut(),
+            s.role[rows.clone()].par_iter_mut(),
+            s.level[rows.clone()].par_iter_mut(),
+            s.pos[rows.clone()].par_iter_mut(),
+            s.vel[rows].par_iter_mut(),
+        );
+        let from = (e.par_iter(), r.par_iter(), l.par_iter(), p.par_iter(), v.par_iter());
+        (columns, from).into_par_iter().with_min_len(BINNING_RUN).for_each(|((se, sr, sl, sp, sv), (e, r, l, p, v))| {
+            (*se, *sr, *sl, *sp, *sv) = (*e, *r, l.0, p.0, v.0);
+        });
     }
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     grid.fit(&s.level, &s.pos, &mut s.key, &mut s.coords);
@@ -155,16 +176,26 @@ pub fn bin_particles(
     t.pos.resize(n, DVec2::ZERO);
     t.vel.resize(n, DVec2::ZERO);
     t.cell.resize(n, 0);
-    t.slot_of_query.resize(n, 0);
-    for q in 0..n {
-        let slot = s.order[q] as usize;
-        t.entity[slot] = s.entity[q];
-        t.role[slot] = s.role[q];
-        t.level[slot] = s.level[q];
-        t.pos[slot] = s.pos[q];
-        t.vel[slot] = s.vel[q];
-        t.cell[slot] = s.key[q];
-        t.slot_of_query[q] = slot as u32;
+    t.slot_of_query.clone_from(&s.order);
+    if n <= BINNING_RUN {
+        // One task: each entry straight to its slot.
+        for (q, &slot) in s.order.iter().enumerate() {
+            let slot = slot as usize;
+            (t.entity[slot], t.role[slot], t.level[slot], t.pos[slot], t.vel[slot], t.cell[slot]) =
+                (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);
+        }
+    } else {
+        // Each slot gathers its entry, in parallel: `entry_of` inverts `order` (a scatter of
+        // one array) first.
+        s.entry_of.resize(n, 0);
+        for (q, &slot) in s.order.iter().enumerate() {
+            s.entry_of[slot as usize] = q as u32;
+        }
+        let columns = (s.entry_of.par_iter(), t.entity.par_iter_mut(), t.role.par_iter_mut(), t.level.par_iter_mut(), t.pos.par_iter_mut(), t.vel.par_iter_mut(), t.cell.par_iter_mut());
+        columns.into_par_iter().with_min_len(BINNING_RUN).for_each(|(&q, e, r, l, x, u, c)| {
+            let q = q as usize;
+            (*e, *r, *l, *x, *u, *c) = (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);
+        });
     }
     t.binned_at.clone_from(&t.pos);
     t.predicted_move_m = 0.0;
@@ -180,7 +211,6 @@ pub fn bin_particles(
 /// End of stage 2: bins again if the prediction moved a particle more than half the skin
 /// since binning, so that the cell scans still find every pair closer than `re`.
 pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut grid: ResMut<CellGrid>, mut scratch: ResMut<SortScratch>) {
-    use rayon::prelude::*;
     let limit = 0.5 * SKIN * params.re;
     let moved = table.pos.par_iter().zip(table.binned_at.par_iter()).map(|(p, b)| (*p - *b).length_squared()).reduce(|| 0.0, f64::max);
     let table = &mut *table;
