@@ -278,7 +278,10 @@ fn run_scale(args: &[String]) -> std::result::Result<(), String> {
     }
     let num = |r: &Vec<String>, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
     let base = num(&rows[0], 3);
-    println!("{:>6} {:>10} {:>9} {:>10} {:>18} {:>10} {:>12} {:>14}", "l0/k", "particles", "steps", "wall [s]", "particle-steps/s", "vs l0", "peak [MB]", "bytes/particle");
+    println!(
+        "{:>6} {:>10} {:>9} {:>10} {:>18} {:>10} {:>12} {:>14}",
+        "l0/k", "particles", "steps", "wall [s]", "particle-steps/s", "vs l0", "peak [MB]", "bytes/particle"
+    );
     for r in &rows {
         let (particles, peak_kb) = (num(r, 1), num(r, 4));
         println!(

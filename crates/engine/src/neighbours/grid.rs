@@ -123,7 +123,9 @@ impl CellGrid {
                 }
                 b
             })
-            .reduce(empty, |a, b| a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect());
+            .reduce(empty, |a, b| {
+                a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
+            });
         let (lo, hi): (Vec<(u32, u32)>, Vec<(u32, u32)>) = boxes.into_iter().unzip();
         let mut first = 0;
         for (l, g) in self.levels.iter_mut().enumerate() {

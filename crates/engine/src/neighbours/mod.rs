@@ -191,7 +191,15 @@ pub fn bin_particles(
         for (q, &slot) in s.order.iter().enumerate() {
             s.entry_of[slot as usize] = q as u32;
         }
-        let columns = (s.entry_of.par_iter(), t.entity.par_iter_mut(), t.role.par_iter_mut(), t.level.par_iter_mut(), t.pos.par_iter_mut(), t.vel.par_iter_mut(), t.cell.par_iter_mut());
+        let columns = (
+            s.entry_of.par_iter(),
+            t.entity.par_iter_mut(),
+            t.role.par_iter_mut(),
+            t.level.par_iter_mut(),
+            t.pos.par_iter_mut(),
+            t.vel.par_iter_mut(),
+            t.cell.par_iter_mut(),
+        );
         columns.into_par_iter().with_min_len(BINNING_RUN).for_each(|(&q, e, r, l, x, u, c)| {
             let q = q as usize;
             (*e, *r, *l, *x, *u, *c) = (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);

@@ -53,16 +53,23 @@ pub fn write_back(
             n.bypass_change_detection().par_iter_mut(),
             fs.bypass_change_detection().par_iter_mut(),
         );
-        // Each row is written only if it is the particle binned there; `all` stops at the
-        // first that is not (the particle set changed within the step).
-        in_order &= columns.into_par_iter().with_min_len(1024).all(|(e, &s, x, u, p, n, fs)| {
-            let s = s as usize;
-            if t.entity[s] != *e {
-                return false;
-            }
-            (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
-            true
-        });
+        // Each row is written only if it is the particle binned there (else the particle set
+        // changed within the step). A fold, not `all`: `all` checks a shared flag per row.
+        in_order &= columns
+            .into_par_iter()
+            .with_min_len(1024)
+            .fold(
+                || true,
+                |ok, (e, &s, x, u, p, n, fs)| {
+                    let s = s as usize;
+                    if t.entity[s] != *e {
+                        return false;
+                    }
+                    (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
+                    ok
+                },
+            )
+            .reduce(|| true, |a, b| a && b);
         if !in_order {
             break;
         }
