@@ -203,15 +203,12 @@ pub fn run(args: &[String]) -> std::result::Result<(), String> {
 
 /// `cargo xtask bench-kernel [--repeat N]`: the number-density pair loop alone (Eq. 3,
 /// `number_density_eq3`, the hottest kernel: it also fills the step's pair list), on the paper
-/// dam break's state after 200 steps, N calls (default 200) on 1 and on 2 threads: the fastest
-/// and the median call and the fastest per particle. A few seconds, so that a change to the
+/// dam break's state after 200 steps and again at t = 0.1 s, N calls (default 200) each on 1
+/// and on 2 threads: the fastest and the median call and the fastest per particle. A few seconds, so that a change to the
 /// loop is judged at once (the whole step is `bench`). The calls are idempotent (positions do
 /// not move): the number densities after them are checked to equal the first call's, bit for
 /// bit, on either thread count.
 pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
-    use bevy_ecs::system::RunSystemOnce;
-    use mrmps_engine::neighbours::ParticleTable;
-    use mrmps_engine::systems::number_density::number_density_eq3;
     let mut repeat = 200usize;
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -225,13 +222,28 @@ pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
     while sim.steps() < 200 {
         sim.step().map_err(|b| b.to_string())?;
     }
+    kernel_calls(&mut sim, repeat, "after 200 steps (the initial lattice barely moved)")?;
+    // The loop's cost depends on how disordered the particles are (its candidates within `re`
+    // and outside it interleave): the same again once the column has collapsed.
+    while sim.time() < 0.1 {
+        sim.step().map_err(|b| b.to_string())?;
+    }
+    let state = format!("at t = 0.1 s (step {}, the column collapsed)", sim.steps());
+    kernel_calls(&mut sim, repeat, &state)
+}
+
+/// `repeat` calls of `number_density_eq3` on the state of `sim` on 1 and 2 threads, timed.
+fn kernel_calls(sim: &mut Simulation, repeat: usize, state: &str) -> std::result::Result<(), String> {
+    use bevy_ecs::system::RunSystemOnce;
+    use mrmps_engine::neighbours::ParticleTable;
+    use mrmps_engine::systems::number_density::number_density_eq3;
     let particles = sim.counts().total();
     let world = sim.world_mut();
     // One call first: the table's positions are the step's end ones, not the predicted ones
     // its number densities were taken at.
     world.run_system_once(number_density_eq3).map_err(|e| e.to_string())?;
     let before: Vec<u64> = world.resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect();
-    println!("number_density_eq3 on dam_break (paper resolution, {particles} particles) after 200 steps, {repeat} calls");
+    println!("number_density_eq3 on dam_break (paper resolution, {particles} particles) {state}, {repeat} calls");
     println!("{:>8} {:>14} {:>14} {:>22}", "threads", "fastest [ms]", "median [ms]", "fastest per particle");
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
@@ -258,25 +270,33 @@ const SCALES: [u32; 4] = [1, 2, 4, 8];
 /// `l0/8` (about 15 k, 55 k, 210 k and 850 k particles), N steps each (default 200) after 20
 /// warm-up steps, on 2 threads: particle-steps/s, its ratio to the `l0` case's, the peak
 /// resident memory per particle, and the stage shares. Each case runs in a process of its own
-/// (this program again, `--scale-case`), so that its peak memory is its own.
+/// (this program again, `--scale-case`), so that its peak memory is its own, twice (the two
+/// rounds one after the other); the table gives the faster of each case's two runs.
 fn run_scale(args: &[String]) -> std::result::Result<(), String> {
     let steps = steps_arg(args, 200)?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    println!("dam_break at l0/k, {steps} steps after 20 warm-up steps, 2 threads, each case in its own process");
-    let mut rows: Vec<Vec<String>> = Vec::new();
-    for k in SCALES {
-        let out = std::process::Command::new(&exe)
-            .args(["bench", "--scale-case", &k.to_string(), "--steps", &steps.to_string()])
-            .output()
-            .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
-        let text = String::from_utf8_lossy(&out.stdout);
-        if !out.status.success() {
-            return Err(format!("l0/{k}: {}{}", text, String::from_utf8_lossy(&out.stderr)));
-        }
-        let line = text.lines().find_map(|l| l.strip_prefix("case ")).ok_or_else(|| format!("l0/{k}: no result in {text}"))?;
-        rows.push(line.split_whitespace().map(str::to_owned).collect());
-    }
+    println!("dam_break at l0/k, {steps} steps after 20 warm-up steps, 2 threads, each case in its own process, the faster of two rounds");
     let num = |r: &Vec<String>, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for round in 0..2 {
+        for (c, k) in SCALES.iter().enumerate() {
+            let out = std::process::Command::new(&exe)
+                .args(["bench", "--scale-case", &k.to_string(), "--steps", &steps.to_string()])
+                .output()
+                .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+            let text = String::from_utf8_lossy(&out.stdout);
+            if !out.status.success() {
+                return Err(format!("l0/{k}: {}{}", text, String::from_utf8_lossy(&out.stderr)));
+            }
+            let line = text.lines().find_map(|l| l.strip_prefix("case ")).ok_or_else(|| format!("l0/{k}: no result in {text}"))?;
+            let row: Vec<String> = line.split_whitespace().map(str::to_owned).collect();
+            if round == 0 {
+                rows.push(row);
+            } else if num(&row, 3) > num(&rows[c], 3) {
+                rows[c] = row;
+            }
+        }
+    }
     let base = num(&rows[0], 3);
     println!(
         "{:>6} {:>10} {:>9} {:>10} {:>18} {:>10} {:>12} {:>14}",
