@@ -6,6 +6,7 @@
 //!
 //! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
 //! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps
+//! - `pair_stats SCENE T1,T2,...`: pairs per particle and the query order's scatter over a run
 //! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
 //!   speeds, particles as CSV, closest host distances between levels, over a run
 //! - `split_census`, `imbalance`, `lattice_gain`, `shear_stiffness`: the multi-resolution
@@ -20,6 +21,7 @@ mod fastest;
 mod imbalance;
 mod landslide_series;
 mod lattice_gain;
+mod pair_stats;
 mod rows;
 mod run_for;
 mod shear_stiffness;
@@ -29,13 +31,14 @@ mod state_hash;
 mod still_metrics;
 
 /// The tools, for the usage line.
-const TOOLS: [&str; 13] = [
+const TOOLS: [&str; 14] = [
     "closest",
     "diag",
     "fastest",
     "imbalance",
     "landslide_series",
     "lattice_gain",
+    "pair_stats",
     "rows",
     "run_for",
     "shear_stiffness",
@@ -53,6 +56,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         Some("imbalance") => imbalance::main(args),
         Some("landslide_series") => landslide_series::main(args),
         Some("lattice_gain") => lattice_gain::main(args),
+        Some("pair_stats") => pair_stats::main(args),
         Some("rows") => rows::main(args),
         Some("run_for") => run_for::main(args),
         Some("shear_stiffness") => shear_stiffness::main(args),

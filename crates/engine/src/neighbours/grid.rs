@@ -126,7 +126,7 @@ impl CellGrid {
             .reduce(empty, |a, b| {
                 a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
             });
-        let (lo, hi): (Vec<(u32, u32)>, Vec<(u32, u32)>) = boxes.into_iter().unzip();
+        let (lo, hi): (Vec<_>, Vec<_>) = boxes.into_iter().unzip();
         let mut first = 0;
         for (l, g) in self.levels.iter_mut().enumerate() {
             if lo[l].0 == u32::MAX {
