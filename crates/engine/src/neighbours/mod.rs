@@ -70,7 +70,7 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
 }
 
 /// Sorts `table` in place by the grid cell of each slot's current position and rebuilds the
-/// grid's cell ranges. `sorted_at` is scratch space.
+/// grid's cell ranges, with the sort's buffers in `scratch`.
 fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut SortScratch) {
     let n = table.len();
     grid.fit(&table.level, &table.pos, &mut table.cell, &mut scratch.coords);
@@ -166,7 +166,6 @@ pub fn bin_particles(
     }
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     grid.fit(&s.level, &s.pos, &mut s.key, &mut s.coords);
-    let n = s.pos.len();
     counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order, &mut s.next);
     grid.builds += 1;
     let t = &mut *table;
