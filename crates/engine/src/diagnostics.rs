@@ -111,6 +111,12 @@ pub fn advance_clock(
 /// flops per slot.
 const CHUNK: usize = 4096;
 
+/// The slots `0..len` in runs of [`CHUNK`], in parallel.
+fn chunks(len: usize) -> impl rayon::iter::IndexedParallelIterator<Item = std::ops::Range<usize>> {
+    use rayon::prelude::*;
+    (0..len.div_ceil(CHUNK)).into_par_iter().map(move |c| c * CHUNK..((c + 1) * CHUNK).min(len))
+}
+
 /// Health numbers of the fluid in `table`.
 pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
     use rayon::prelude::*;
@@ -120,11 +126,10 @@ pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
     let inv_n0 = 1.0 / params.n0;
     let none: Extremes = (0.0, f64::INFINITY, 0.0, 0.0);
     let join = |a: Extremes, b: Extremes| (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3));
-    let (speed2, n_min, n_max, p_max) = (0..table.len().div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
+    let (speed2, n_min, n_max, p_max) = chunks(table.len())
+        .map(|slots| {
             let mut acc = none;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(table.len()) {
+            for i in slots {
                 if table.role[i] == Role::Fluid {
                     let r = table.n[i] * inv_n0;
                     acc = join(acc, (table.vel[i].length_squared(), r, r, table.p[i]));
@@ -172,8 +177,7 @@ pub fn check_health(
                 && table.vel[i].length_squared() <= c2
                 && table.n[i] <= crushed)
     };
-    let bad =
-        (0..table.len().div_ceil(CHUNK)).into_par_iter().filter_map(|c| (c * CHUNK..((c + 1) * CHUNK).min(table.len())).find(|&i| bad_in(i))).min();
+    let bad = chunks(table.len()).filter_map(|mut slots| slots.find(|&i| bad_in(i))).min();
     if let Some(i) = bad {
         let (x, u) = (table.pos[i], table.vel[i]);
         // A non-finite value spreads down the step (pressure -> velocity -> position): the

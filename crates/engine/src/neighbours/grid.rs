@@ -206,39 +206,36 @@ impl CellGrid {
         self.index_in(0, p)
     }
 
+    /// The level of global cell `c` and its window coordinates there.
+    #[inline]
+    fn local_cell(&self, c: u32) -> (usize, u32, u32) {
+        let level = self.levels.iter().rposition(|g| g.first <= c).unwrap_or(0);
+        let g = &self.levels[level];
+        let local = c - g.first;
+        (level, local % g.nx, local / g.nx)
+    }
+
     /// Calls `f(slot)` for every slot binned in the cells within [`REACH`] cells of global cell
     /// `c` on `c`'s own level, row by row (each row's cells are contiguous slots).
     #[inline]
     pub fn for_each_around(&self, c: u32, f: impl FnMut(usize)) {
-        let level = self.levels.iter().rposition(|g| g.first <= c).unwrap_or(0);
-        let g = &self.levels[level];
-        let local = c - g.first;
-        self.scan(level, local % g.nx, local / g.nx, REACH, f);
+        let (level, cx, cy) = self.local_cell(c);
+        self.scan(level, cx, cy, REACH, f);
     }
 
-    /// The slots that [`CellGrid::for_each_around`] visits, as the ranges of its rows (each
-    /// row's cells are contiguous slots; rows outside the window are empty ranges), in the
-    /// same order, and how many slots they hold in all: a pair loop can size its output
-    /// before it scans.
+    /// The slots that [`CellGrid::for_each_around`] visits, as the ranges of its rows (rows
+    /// outside the window are left empty), in the same order, and how many slots they hold in
+    /// all: a pair loop can size its output before it scans.
     #[inline]
     pub fn rows_around(&self, c: u32) -> ([std::ops::Range<usize>; 2 * REACH as usize + 1], usize) {
-        let level = self.levels.iter().rposition(|g| g.first <= c).unwrap_or(0);
-        let g = &self.levels[level];
-        let local = c - g.first;
-        let (cx, cy) = (local % g.nx, local / g.nx);
-        let x0 = cx.saturating_sub(REACH);
-        let x1 = (cx + REACH).min(g.nx - 1);
-        let y0 = cy.saturating_sub(REACH);
-        let y1 = (cy + REACH).min(g.ny - 1);
+        let (level, cx, cy) = self.local_cell(c);
         let mut rows: [std::ops::Range<usize>; 2 * REACH as usize + 1] = Default::default();
-        let mut total = 0;
-        for (k, y) in (y0..=y1).enumerate() {
-            let row = g.first + y * g.nx;
-            let start = self.cell_start[(row + x0) as usize] as usize;
-            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
-            rows[k] = start..end;
-            total += end - start;
-        }
+        let (mut k, mut total) = (0, 0);
+        self.row_ranges(level, cx, cy, REACH, |row| {
+            total += row.len();
+            rows[k] = row;
+            k += 1;
+        });
         (rows, total)
     }
 
@@ -252,6 +249,13 @@ impl CellGrid {
 
     #[inline]
     fn scan(&self, level: usize, cx: u32, cy: u32, reach: u32, mut f: impl FnMut(usize)) {
+        self.row_ranges(level, cx, cy, reach, |row| row.for_each(&mut f));
+    }
+
+    /// Calls `f(slots)` for each row of the cells within `reach` cells of window cell
+    /// `(cx, cy)` on `level`, bottom to top: a row's cells are contiguous slots.
+    #[inline]
+    fn row_ranges(&self, level: usize, cx: u32, cy: u32, reach: u32, mut f: impl FnMut(std::ops::Range<usize>)) {
         let g = &self.levels[level];
         let x0 = cx.saturating_sub(reach);
         let x1 = (cx + reach).min(g.nx - 1);
@@ -259,9 +263,7 @@ impl CellGrid {
             let row = g.first + y * g.nx;
             let start = self.cell_start[(row + x0) as usize] as usize;
             let end = self.cell_start[(row + x1 + 1) as usize] as usize;
-            for s in start..end {
-                f(s);
-            }
+            f(start..end);
         }
     }
 

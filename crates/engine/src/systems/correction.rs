@@ -33,6 +33,8 @@ pub fn write_back(
 ) {
     let start = std::time::Instant::now();
     let t = &*table;
+    // What slot `s` gives its particle's components.
+    let values = |s: usize| (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
     let mut first = 0;
     let mut in_order = true;
     // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
@@ -65,7 +67,7 @@ pub fn write_back(
                     if t.entity[s] != *e {
                         return false;
                     }
-                    (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
+                    (x.0, u.0, p.0, n.0, fs.0) = values(s);
                     ok
                 },
             )
@@ -78,7 +80,7 @@ pub fn write_back(
         // Only if something changed the particle set within the step: slower but correct.
         for s in 0..t.len() {
             if let Ok((_, mut x, mut u, mut p, mut n, mut fs)) = particles.get_mut(t.entity[s]) {
-                (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
+                (x.0, u.0, p.0, n.0, fs.0) = values(s);
             }
         }
     }
