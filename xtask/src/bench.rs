@@ -208,14 +208,25 @@ pub fn run(args: &[String]) -> std::result::Result<(), String> {
 /// loop is judged at once (the whole step is `bench`). The calls are idempotent (positions do
 /// not move): the number densities after them are checked to equal the first call's, bit for
 /// bit, on either thread count.
+///
+/// With `--mr`: the multi-resolution number density (`number_density_mr`, Eqs. 9-16, with its
+/// split decisions and pair list) at t = 0.1 s on dam_break_mr, on a copy of dam_break.ron
+/// with a second level declared and no coarse particle (every pair plain: what the
+/// multi-resolution bookkeeping costs by itself), and `number_density_eq3` on dam_break at
+/// the same time, for the cost per particle side by side (issue 13).
 pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
     let mut repeat = 200usize;
+    let mut mr = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--repeat" => repeat = it.next().and_then(|s| s.parse().ok()).filter(|n| *n > 0).ok_or("--repeat takes a number >= 1")?,
+            "--mr" => mr = true,
             other => return Err(format!("unknown argument {other}")),
         }
+    }
+    if mr {
+        return run_kernel_mr(repeat);
     }
     let scene = Scene::load(&crate::root().join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
     let mut sim = Simulation::new(&scene, 2)?;
@@ -234,31 +245,126 @@ pub fn run_kernel(args: &[String]) -> std::result::Result<(), String> {
 
 /// `repeat` calls of `number_density_eq3` on the state of `sim` on 1 and 2 threads, timed.
 fn kernel_calls(sim: &mut Simulation, repeat: usize, state: &str) -> std::result::Result<(), String> {
-    use bevy_ecs::system::RunSystemOnce;
-    use mrmps_engine::neighbours::ParticleTable;
     use mrmps_engine::systems::number_density::number_density_eq3;
     let particles = sim.counts().total();
-    let world = sim.world_mut();
-    // One call first: the table's positions are the step's end ones, not the predicted ones
-    // its number densities were taken at.
-    world.run_system_once(number_density_eq3).map_err(|e| e.to_string())?;
-    let before: Vec<u64> = world.resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect();
     println!("number_density_eq3 on dam_break (paper resolution, {particles} particles) {state}, {repeat} calls");
     println!("{:>8} {:>14} {:>14} {:>22}", "threads", "fastest [ms]", "median [ms]", "fastest per particle");
+    for (threads, fastest, median) in time_calls(sim, repeat, number_density_eq3)? {
+        println!("{threads:>8} {:>14.3} {:>14.3} {:>19.1} ns", fastest * 1e3, median * 1e3, fastest / particles as f64 * 1e9);
+    }
+    Ok(())
+}
+
+/// `repeat` calls of `system` on the state of `sim`, on 1 and on 2 threads: `(threads, fastest
+/// call, median call)` in s. See [`timed_calls`].
+fn time_calls<M>(
+    sim: &mut Simulation,
+    repeat: usize,
+    system: impl bevy_ecs::system::IntoSystem<(), (), M> + Copy + Send + Sync,
+) -> std::result::Result<Vec<(usize, f64, f64)>, String> {
+    let mut calls = [|w: &mut bevy_ecs::world::World| bevy_ecs::system::RunSystemOnce::run_system_once(w, system).map_err(|e| e.to_string())];
+    timed_calls(&mut [sim], &mut calls, repeat).map(|t| t.into_iter().map(|(threads, cases)| (threads, cases[0].0, cases[0].1)).collect())
+}
+
+/// `repeat` rounds of one call of `calls[k]` on the world of `sims[k]` for every `k` in turn
+/// (so that cases compared are timed side by side, through the machine's drifts), on 1 and on
+/// 2 threads: per thread count, each case's `(fastest call, median call)` in s. One call of
+/// each first (the table's positions are the step's end ones, not the predicted ones its
+/// number densities were taken at); the calls must leave the number densities as that one
+/// did, bit for bit, or the kernel is not what the step ran.
+#[allow(clippy::type_complexity, reason = "one private helper of the benchmark")]
+fn timed_calls<F>(sims: &mut [&mut Simulation], calls: &mut [F], repeat: usize) -> std::result::Result<Vec<(usize, Vec<(f64, f64)>)>, String>
+where
+    F: FnMut(&mut bevy_ecs::world::World) -> std::result::Result<(), String> + Send,
+{
+    use mrmps_engine::neighbours::ParticleTable;
+    let bits = |sim: &Simulation| -> Vec<u64> { sim.world().resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect() };
+    let mut before = Vec::new();
+    for (sim, call) in sims.iter_mut().zip(calls.iter_mut()) {
+        call(sim.world_mut())?;
+        before.push(bits(sim));
+    }
+    let mut out = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
-        let mut times = Vec::with_capacity(repeat);
+        let mut times = vec![Vec::with_capacity(repeat); sims.len()];
         for _ in 0..repeat {
-            let start = Instant::now();
-            pool.install(|| world.run_system_once(number_density_eq3)).map_err(|e| e.to_string())?;
-            times.push(start.elapsed().as_secs_f64());
+            for ((sim, call), t) in sims.iter_mut().zip(calls.iter_mut()).zip(&mut times) {
+                let world = sim.world_mut();
+                let start = Instant::now();
+                pool.install(|| call(world))?;
+                t.push(start.elapsed().as_secs_f64());
+            }
         }
-        times.sort_by(f64::total_cmp);
-        println!("{threads:>8} {:>14.3} {:>14.3} {:>19.1} ns", times[0] * 1e3, times[repeat / 2] * 1e3, times[0] / particles as f64 * 1e9);
+        let stats = times
+            .iter_mut()
+            .map(|t| {
+                t.sort_by(f64::total_cmp);
+                (t[0], t[repeat / 2])
+            })
+            .collect();
+        out.push((threads, stats));
     }
-    let after: Vec<u64> = world.resource::<ParticleTable>().n.iter().map(|n| n.to_bits()).collect();
-    if before != after {
-        return Err("the repeated calls changed the number densities: the kernel is not what the step ran".into());
+    for (sim, b) in sims.iter().zip(&before) {
+        if bits(sim) != *b {
+            return Err("the repeated calls changed the number densities: the kernel is not what the step ran".into());
+        }
+    }
+    Ok(out)
+}
+
+/// One timed call of a kernel on a world.
+type KernelCall = dyn FnMut(&mut bevy_ecs::world::World) -> std::result::Result<(), String> + Send;
+
+/// `bench-kernel --mr`: see [`run_kernel`].
+fn run_kernel_mr(repeat: usize) -> std::result::Result<(), String> {
+    use bevy_ecs::system::RunSystemOnce;
+    use mrmps_engine::systems::multi_resolution::{gather_layouts, number_density_mr};
+    use mrmps_engine::systems::number_density::number_density_eq3;
+    let load = |name: &str| Scene::load(&crate::root().join("scenes").join(name)).map_err(|e| e.to_string());
+    let single = load("dam_break.ron")?;
+    let mut plain_only = single.clone();
+    plain_only.name = "dam_break, a 2nd level, no coarse particle".into();
+    plain_only.levels.push(mrmps_engine::scene::LevelSpec { spacing_ratio: 2, layout: Default::default() });
+    let scenes = [single, plain_only, load("dam_break_mr.ron")?];
+    let mut sims = Vec::new();
+    for scene in &scenes {
+        let mut sim = Simulation::new(scene, 2)?;
+        while sim.time() < 0.1 {
+            sim.step().map_err(|b| b.to_string())?;
+        }
+        if !scene.levels.is_empty() {
+            // The layouts are gathered by the step before the number density; they do not change.
+            sim.world_mut().run_system_once(gather_layouts).map_err(|e| e.to_string())?;
+        }
+        sims.push(sim);
+    }
+    let sr = |w: &mut bevy_ecs::world::World| w.run_system_once(number_density_eq3).map_err(|e| e.to_string());
+    let mr = |w: &mut bevy_ecs::world::World| w.run_system_once(number_density_mr).map_err(|e| e.to_string());
+    let mut calls: Vec<Box<KernelCall>> = vec![Box::new(sr), Box::new(mr), Box::new(mr)];
+    let particles: Vec<usize> = sims.iter().map(|s| s.counts().total()).collect();
+    let mut refs: Vec<&mut Simulation> = sims.iter_mut().collect();
+    let results = timed_calls(&mut refs, &mut calls, repeat)?;
+    println!("number density at t = 0.1 s, {repeat} rounds of one call of each case in turn, on 1 and 2 threads");
+    println!(
+        "{:>44} {:>10} {:>8} {:>13} {:>12} {:>10} {:>12}",
+        "scene (system)", "particles", "threads", "fastest [ms]", "median [ms]", "ns/part.", "x SR/part."
+    );
+    for (threads, stats) in &results {
+        let per: Vec<f64> = stats.iter().zip(&particles).map(|((f, _), n)| f / *n as f64 * 1e9).collect();
+        for (k, scene) in scenes.iter().enumerate() {
+            let system = if k == 0 { "eq3" } else { "mr" };
+            println!(
+                "{:>44} {:>10} {:>8} {:>13.3} {:>12.3} {:>10.1} {:>11.2}x",
+                format!("{} ({system})", scene.name),
+                particles[k],
+                threads,
+                stats[k].0 * 1e3,
+                stats[k].1 * 1e3,
+                per[k],
+                per[k] / per[0]
+            );
+        }
     }
     Ok(())
 }

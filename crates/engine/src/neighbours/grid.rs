@@ -247,6 +247,15 @@ impl CellGrid {
         self.scan(level, cx, cy, reach, f);
     }
 
+    /// The slots that [`CellGrid::for_each_on_level_near`] visits, as one call of `f(slots)`
+    /// per row of cells (contiguous slots), in the same order: a pair loop can size its output
+    /// per row and write its candidates without a branch per candidate.
+    #[inline]
+    pub fn rows_on_level_near(&self, level: usize, p: DVec2, reach: u32, f: impl FnMut(std::ops::Range<usize>)) {
+        let (cx, cy) = self.levels[level].coords(p);
+        self.row_ranges(level, cx, cy, reach, f);
+    }
+
     #[inline]
     fn scan(&self, level: usize, cx: u32, cy: u32, reach: u32, mut f: impl FnMut(usize)) {
         self.row_ranges(level, cx, cy, reach, |row| row.for_each(&mut f));

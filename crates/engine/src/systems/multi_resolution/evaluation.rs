@@ -3,6 +3,7 @@
 //! number density with its pair list.
 
 use super::*;
+use crate::neighbours::REACH;
 
 /// Rounded ratio of two levels' spacings, `alpha` (an integer by validation).
 #[inline]
@@ -49,30 +50,92 @@ pub(super) fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> Route
     out
 }
 
-/// The standard kernel's terms of two unsplit particles of one scale, `r = r_j - r_i`:
-/// `(w, r w / r^2)` where `w > 0` within `re_f` (`re2 = re_f^2`), `None` beyond. The one
-/// arithmetic of [`Scan::plain`] and of the same-scale pairs of [`Scan::route`], so that the
-/// two give the same bits.
+/// The standard kernel's terms of two unsplit particles of one scale, `r = r_j - r_i` with
+/// `r2 = |r|^2 < re_f^2`: `(w, r w / r^2)`. The one arithmetic of [`Scan::plain`] and of the
+/// same-scale pairs of [`Scan::route`] (and of `pair_term`'s unsplit pairs), so that they give
+/// the same bits; a pair is kept only if `w > 0` (not so only at `re_f` to round-off).
 #[inline]
-fn standard_term(r: DVec2, re_f: f64, re2: f64) -> Option<(f64, DVec2)> {
-    let r2 = r.length_squared();
-    if r2 >= re2 {
-        return None;
-    }
+fn standard_term(r: DVec2, r2: f64, re_f: f64) -> (f64, DVec2) {
     let w = weight(r2.sqrt(), re_f);
-    (w > 0.0).then(|| (w, r * (w / r2)))
+    (w, r * (w / r2))
 }
 
-/// Appends one pair's terms to a block: neighbour `j`, weight `w`, gradient factor `g`, and with
-/// the hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
-#[inline]
-fn push_pair(out: &mut PairBlock, j: usize, w: f64, g: DVec2, hydrostatic: Option<(DVec2, DVec2)>) {
-    out.j.push(j as u32);
-    out.w.push(w);
-    out.g.push(g);
-    if let Some((h, hm)) = hydrostatic {
-        out.h.push(h);
-        out.hj.push(hm);
+/// A [`PairBlock`] being filled: its arrays only grow while the block fills (entries from
+/// `used` on are scratch) and are cut to `used` at the end ([`BlockFill::finish`]), so that a
+/// pair loop writes its candidates and terms in place, as the single-resolution loop does,
+/// instead of pushing each entry (which cost the plain loop about a third of its time:
+/// `cargo xtask bench-kernel --mr`, docs/method-choices.md).
+pub(super) struct BlockFill<'b> {
+    pub(super) blk: &'b mut PairBlock,
+    /// Entries filled so far.
+    pub(super) used: usize,
+    /// Whether the hydrostatic terms `h` and `hj` are filled too.
+    hydrostatic: bool,
+}
+
+impl<'b> BlockFill<'b> {
+    /// Starts filling `blk` (its slots from `first`) from empty.
+    pub(super) fn new(blk: &'b mut PairBlock, first: usize, hydrostatic: bool) -> Self {
+        blk.first = first;
+        blk.offsets.clear();
+        blk.offsets.push(0);
+        if !hydrostatic {
+            blk.h.clear();
+            blk.hj.clear();
+        }
+        Self { blk, used: 0, hydrostatic }
+    }
+
+    /// Makes room for `n` entries from `used` on.
+    #[inline]
+    pub(super) fn reserve(&mut self, n: usize) {
+        let want = self.used + n;
+        if self.blk.j.len() < want {
+            // To the size wanted only: the new entries are zeroed (their capacity grows by
+            // doubling), so that a block that had its size at the last step zeroes little.
+            let len = want;
+            self.blk.j.resize(len, 0);
+            self.blk.w.resize(len, 0.0);
+            self.blk.g.resize(len, DVec2::ZERO);
+            if self.hydrostatic {
+                self.blk.h.resize(len, DVec2::ZERO);
+                self.blk.hj.resize(len, DVec2::ZERO);
+            }
+        }
+    }
+
+    /// Appends one pair's terms: neighbour `j`, weight `w`, gradient factor `g`, and with the
+    /// hydrostatic terms `(h, hm)` (`hm` kept in `hj` until the caller sorts them out).
+    #[inline]
+    pub(super) fn push(&mut self, j: usize, w: f64, g: DVec2, hydrostatic: Option<(DVec2, DVec2)>) {
+        self.reserve(1);
+        let e = self.used;
+        (self.blk.j[e], self.blk.w[e], self.blk.g[e]) = (j as u32, w, g);
+        if let Some((h, hm)) = hydrostatic {
+            (self.blk.h[e], self.blk.hj[e]) = (h, hm);
+        }
+        self.used += 1;
+    }
+
+    /// Ends the current slot's entries.
+    #[inline]
+    pub(super) fn end_slot(&mut self) {
+        self.blk.offsets.push(self.used as u32);
+    }
+
+    /// Cuts the arrays to the entries filled; `keep_hj`: whether `hj` is kept (the symmetric
+    /// form with the correction keeps both hydrostatic parts).
+    pub(super) fn finish(self, keep_hj: bool) {
+        let used = self.used;
+        self.blk.j.truncate(used);
+        self.blk.w.truncate(used);
+        self.blk.g.truncate(used);
+        self.blk.h.truncate(used);
+        if keep_hj {
+            self.blk.hj.truncate(used);
+        } else {
+            self.blk.hj.clear();
+        }
     }
 }
 
@@ -86,6 +149,8 @@ pub(super) struct Scan<'a> {
     pub(super) hydrostatic: bool,
     pub(super) grid: &'a CellGrid,
     pub(super) pos: &'a [DVec2],
+    /// Each slot's global cell on its level's grid (from the binning).
+    pub(super) cell: &'a [u32],
     pub(super) binned: &'a [DVec2],
     pub(super) role: &'a [Role],
     pub(super) level: &'a [u8],
@@ -108,7 +173,7 @@ impl Scan<'_> {
         &self,
         i: usize,
         li: usize,
-        out: &mut PairBlock,
+        out: &mut BlockFill,
         gain: &mut DVec3,
         own_scale: &[bool],
     ) -> Option<(f64, bool)> {
@@ -131,37 +196,70 @@ impl Scan<'_> {
         // Summed in locals (the caller's gain is zero on entry: the same bits).
         let (mut sum, mut b, mut single) = (0.0, DVec3::ZERO, true);
         let role = self.role;
-        // Two passes, as in the single-resolution loop (`number_density_eq3`): the candidates
-        // within `re_f` are kept without a branch on the distance (each is pushed, and
-        // dropped again unless it is within), then their terms, in the same order.
-        let start = out.j.len();
-        self.grid.for_each_on_level_near(li, bi, cells, |j| {
-            let within = (pos[j] - xi).length_squared() < re2 && j != i;
-            out.j.push(j as u32);
-            let kept = out.j.len() - usize::from(!within);
-            out.j.truncate(kept);
-        });
-        let mut kept = start;
-        for e in start..out.j.len() {
-            let j = out.j[e] as usize;
+        let start = out.used;
+        let m = self.candidates(i, li, cells, re2, out);
+        // The terms of the candidates within `re_f`, compacted in place without a branch on
+        // `w > 0`.
+        let blk = &mut *out.blk;
+        let (js, ws, gs) = (&mut blk.j[start..start + m], &mut blk.w[start..start + m], &mut blk.g[start..start + m]);
+        let mut kept = 0;
+        for e in 0..m {
+            let (j, r2) = (js[e] as usize, ws[e]);
             let r = pos[j] - xi;
-            if let Some((w, g)) = standard_term(r, re_f, re2) {
-                sum += w;
-                if GAIN && !role[j].is_ghost() {
-                    b += outer(r, g);
-                }
-                single &= own_scale[j];
-                out.j[kept] = j as u32;
-                out.w.push(w);
-                out.g.push(g);
-                kept += 1;
+            let (w, g) = standard_term(r, r2, re_f);
+            let within = w > 0.0;
+            if GAIN && within && !role[j].is_ghost() {
+                b += outer(r, g);
             }
+            sum += w;
+            single &= own_scale[j] || !within;
+            (js[kept], ws[kept], gs[kept]) = (j as u32, w, g);
+            kept += within as usize;
         }
-        out.j.truncate(kept);
+        out.used += kept;
         if GAIN {
             *gain += b;
         }
         Some((sum, single))
+    }
+
+    /// Writes the candidates of slot `i` on its own level `level` (within `cells` cells) whose
+    /// current position is within `re2` (squared) of `i`'s, at `out.used` on: their slots in
+    /// `j` and squared distances in `w`, in the scan's order, without moving `out.used`.
+    /// Returns how many. No branch on the distance: every candidate is written and the end
+    /// moves on only if it is within (as in `number_density_eq3`, where the branch, once the
+    /// particles are disordered, cost as much as the rest of the loop).
+    #[inline]
+    fn candidates(&self, i: usize, level: usize, cells: u32, re2: f64, out: &mut BlockFill) -> usize {
+        let (pos, xi) = (self.pos, self.pos[i]);
+        // One row of cells (contiguous slots) into `js` and `ws` from 0 on; how many kept.
+        let take = |js: &mut [u32], ws: &mut [f64], row: std::ops::Range<usize>| {
+            let mut k = 0;
+            for (s, x) in row.clone().zip(&pos[row]) {
+                let d2 = (*x - xi).length_squared();
+                js[k] = s as u32;
+                ws[k] = d2;
+                k += (d2 < re2 && s != i) as usize;
+            }
+            k
+        };
+        let start = out.used;
+        let mut m = 0;
+        if cells <= REACH && self.level[i] as usize == level {
+            // The slot's own cell and the 5 x 5 block around it (a wider block than `cells`
+            // asks for holds no more candidates within `re2`, in the same order).
+            let (rows, total) = self.grid.rows_around(self.cell[i]);
+            out.reserve(total);
+            for row in rows {
+                m += take(&mut out.blk.j[start + m..], &mut out.blk.w[start + m..], row);
+            }
+        } else {
+            self.grid.rows_on_level_near(level, self.binned[i], cells, |row| {
+                out.reserve(m + row.len());
+                m += take(&mut out.blk.j[start + m..], &mut out.blk.w[start + m..], row);
+            });
+        }
+        m
     }
 
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
@@ -179,7 +277,7 @@ impl Scan<'_> {
         lf: usize,
         scale: f64,
         merge: bool,
-        out: &mut PairBlock,
+        out: &mut BlockFill,
         start: usize,
         mut gain: Option<&mut DVec3>,
     ) -> f64 {
@@ -198,21 +296,31 @@ impl Scan<'_> {
             if alpha_i == 1 && alpha_j == 1 && !merge {
                 // Two unsplit particles of one scale (most pairs): the standard kernel, the
                 // same arithmetic as `pair_term`'s, written straight into the arrays.
+                // Candidates first, then the terms in place (as in `Scan::plain`).
                 let re2 = re_f * re_f;
-                self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
+                let first = out.used;
+                let m = self.candidates(i, lj, cells, re2, out);
+                let blk = &mut *out.blk;
+                let mut kept = first;
+                for e in first..first + m {
+                    let (j, r2) = (blk.j[e] as usize, blk.w[e]);
                     let r = pos[j] - xi;
-                    if j != i
-                        && let Some((w, g)) = standard_term(r, re_f, re2)
-                    {
+                    let (w, g) = standard_term(r, r2, re_f);
+                    if w > 0.0 {
                         sum += w;
                         if let Some(b) = gain.as_deref_mut()
                             && !self.role[j].is_ghost()
                         {
                             *b += outer(r, g) * scale;
                         }
-                        push_pair(out, j, w * scale, g * scale, hydrostatic.then_some((DVec2::ZERO, DVec2::ZERO)));
+                        (blk.j[kept], blk.w[kept], blk.g[kept]) = (j as u32, w * scale, g * scale);
+                        if hydrostatic {
+                            (blk.h[kept], blk.hj[kept]) = (DVec2::ZERO, DVec2::ZERO);
+                        }
+                        kept += 1;
                     }
-                });
+                }
+                out.used = kept;
                 continue;
             }
             self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
@@ -227,17 +335,18 @@ impl Scan<'_> {
                     {
                         *b += t.b * scale;
                     }
-                    let existing = if merge { out.j[start..].iter().position(|&k| k as usize == j).map(|e| start + e) } else { None };
+                    let existing = if merge { out.blk.j[start..out.used].iter().position(|&k| k as usize == j).map(|e| start + e) } else { None };
                     match existing {
                         Some(e) => {
-                            out.w[e] += t.w * scale;
-                            out.g[e] += t.g * scale;
+                            let blk = &mut *out.blk;
+                            blk.w[e] += t.w * scale;
+                            blk.g[e] += t.g * scale;
                             if hydrostatic {
-                                out.h[e] += t.h * scale;
-                                out.hj[e] += t.hm * scale;
+                                blk.h[e] += t.h * scale;
+                                blk.hj[e] += t.hm * scale;
                             }
                         }
-                        None => push_pair(out, j, t.w * scale, t.g * scale, hydrostatic.then(|| (t.h * scale, t.hm * scale))),
+                        None => out.push(j, t.w * scale, t.g * scale, hydrostatic.then(|| (t.h * scale, t.hm * scale))),
                     }
                 }
             });
@@ -299,7 +408,7 @@ pub fn number_density_mr(
     let (pos, role, level, binned, layout) = (&t.pos, &t.role, &t.level, &t.binned_at, &t.layout);
     let ghat = if hydrostatic { p.gravity * p.rho0 } else { DVec2::ZERO };
     let scales = route_scales(&p, &grid, margin);
-    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, binned, role, level, layout, selfs: &selfs, scales };
+    let scan = Scan { p, ratio, margin, ghat, hydrostatic, grid: &grid, pos, cell: &t.cell, binned, role, level, layout, selfs: &selfs, scales };
     // Who is split, and how: one pass over the slots (it reads positions only).
     let decisions = t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK));
     decisions.zip(t.own_scale.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (((scale_out, weight_out), base_out), own_out))| {
@@ -355,63 +464,57 @@ pub fn number_density_mr(
     let active = &t.active;
     let outputs = t.n.par_chunks_mut(BLOCK).zip(t.gradient_gain.par_chunks_mut(BLOCK)).zip(t.single_scale.par_chunks_mut(BLOCK));
     pairs.blocks.par_iter_mut().zip(outputs).enumerate().for_each(|(b, (blk, ((n_out, gain_out), single_out)))| {
-        blk.first = b * BLOCK;
-        blk.offsets.clear();
-        blk.j.clear();
-        blk.w.clear();
-        blk.g.clear();
-        blk.h.clear();
-        blk.hj.clear();
-        blk.offsets.push(0);
+        let mut out = BlockFill::new(blk, b * BLOCK, hydrostatic);
         for (k, n_i) in n_out.iter_mut().enumerate() {
-            let i = blk.first + k;
+            let i = b * BLOCK + k;
             single_out[k] = false;
             if !active.is_empty() && !active[i] {
                 // Held: `per_level::restore_held_terms` gives it its last evaluation's terms.
-                blk.offsets.push(blk.j.len() as u32);
+                out.end_slot();
                 continue;
             }
             *n_i = 0.0;
             if role[i].is_ghost() {
-                blk.offsets.push(blk.j.len() as u32);
+                out.end_slot();
                 continue;
             }
             let li = level[i] as usize;
             let (lf, lambda, base) = (scale_level[i] as usize, split_weight[i], blend_base[i] as usize);
-            let start = blk.j.len();
+            let start = out.used;
             let mut n = 0.0;
             // The gain is needed only where the correction can apply: coarse fluid.
             let mut gain = DVec3::ZERO;
             let wants_gain = corrected && (li > 0 || correct_finest) && role[i] == Role::Fluid;
             let plain = match (own_scale[i] && !hydrostatic, wants_gain) {
                 (false, _) => None,
-                (true, false) => scan.plain::<false>(i, li, blk, &mut gain, own_scale),
-                (true, true) => scan.plain::<true>(i, li, blk, &mut gain, own_scale),
+                (true, false) => scan.plain::<false>(i, li, &mut out, &mut gain, own_scale),
+                (true, true) => scan.plain::<true>(i, li, &mut out, &mut gain, own_scale),
             };
             if let Some((sum, single)) = plain {
                 n = sum;
                 single_out[k] = single;
             } else if lambda < 1.0 {
-                n += scan.route(i, li, base, 1.0 - lambda, false, blk, start, wants_gain.then_some(&mut gain));
+                n += scan.route(i, li, base, 1.0 - lambda, false, &mut out, start, wants_gain.then_some(&mut gain));
             }
             if lambda > 0.0 {
-                n += scan.route(i, li, lf, lambda, lambda < 1.0, blk, start, wants_gain.then_some(&mut gain));
+                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut out, start, wants_gain.then_some(&mut gain));
             }
             *n_i = n;
             gain_out[k] = gain;
             // h and hm as the pressure gradient wants them: both parts apart (`split_h`:
-            // the reference's offsets' part in `h`, the neighbour's in `hj`), or the form's one.
+            // the reference's offsets' part in `h`, the neighbour's in `hj`), or the form's one
+            // in `h` (`hj` is then dropped when the block is finished).
+            let end = out.used;
             if split_h {
-                for e in start..blk.j.len() {
-                    blk.h[e] -= blk.hj[e];
+                for e in start..end {
+                    out.blk.h[e] -= out.blk.hj[e];
                 }
-            } else if hydrostatic {
-                if p.pressure_gradient == PressureGradientForm::MinimumPressure {
-                    blk.h[start..].copy_from_slice(&blk.hj[start..]);
-                }
-                blk.hj.truncate(start);
+            } else if hydrostatic && p.pressure_gradient == PressureGradientForm::MinimumPressure {
+                let blk = &mut *out.blk;
+                blk.h[start..end].copy_from_slice(&blk.hj[start..end]);
             }
-            blk.offsets.push(blk.j.len() as u32);
+            out.end_slot();
         }
+        out.finish(split_h);
     });
 }

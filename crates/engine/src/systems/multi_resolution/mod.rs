@@ -302,6 +302,7 @@ mod tests {
                 hydrostatic: false,
                 grid,
                 pos: &t.pos,
+                cell: &t.cell,
                 binned: &t.binned_at,
                 role: &t.role,
                 level: &t.level,
@@ -315,7 +316,9 @@ mod tests {
                 let li = t.level[i] as usize;
                 let (mut blk, mut gain) = (PairBlock::default(), DVec3::ZERO);
                 let wants_gain = corrected && li > 0 && t.role[i] == Role::Fluid;
-                let n = 0.0 + scan.route(i, li, li, 1.0, false, &mut blk, 0, wants_gain.then_some(&mut gain));
+                let mut fill = evaluation::BlockFill::new(&mut blk, i, false);
+                let n = 0.0 + scan.route(i, li, li, 1.0, false, &mut fill, 0, wants_gain.then_some(&mut gain));
+                fill.finish(false);
                 let (kb, k) = (&pairs.blocks[i / BLOCK], i % BLOCK);
                 let (a, b) = (kb.offsets[k] as usize, kb.offsets[k + 1] as usize);
                 assert_eq!(n.to_bits(), t.n[i].to_bits(), "alpha {alpha}, slot {i}: n");
