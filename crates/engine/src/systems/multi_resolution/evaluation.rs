@@ -63,8 +63,8 @@ fn standard_term(r: DVec2, r2: f64, re_f: f64) -> (f64, DVec2) {
 /// A [`PairBlock`] being filled: its arrays only grow while the block fills (entries from
 /// `used` on are scratch) and are cut to `used` at the end ([`BlockFill::finish`]), so that a
 /// pair loop writes its candidates and terms in place, as the single-resolution loop does,
-/// instead of pushing each entry (which cost the plain loop about a third of its time:
-/// `cargo xtask bench-kernel --mr`, docs/method-choices.md).
+/// instead of pushing each entry (with the length and capacity reloaded per entry, the loop
+/// kept its sums in memory: `cargo xtask bench-kernel --mr`, docs/method-choices.md).
 pub(super) struct BlockFill<'b> {
     pub(super) blk: &'b mut PairBlock,
     /// Entries filled so far.
@@ -79,7 +79,12 @@ impl<'b> BlockFill<'b> {
         blk.first = first;
         blk.offsets.clear();
         blk.offsets.push(0);
-        if !hydrostatic {
+        if hydrostatic {
+            // As long as the other arrays (`hj` may have been dropped at the last finish).
+            let n = blk.j.len();
+            blk.h.resize(n, DVec2::ZERO);
+            blk.hj.resize(n, DVec2::ZERO);
+        } else {
             blk.h.clear();
             blk.hj.clear();
         }
@@ -295,8 +300,8 @@ impl Scan<'_> {
             }
             if alpha_i == 1 && alpha_j == 1 && !merge {
                 // Two unsplit particles of one scale (most pairs): the standard kernel, the
-                // same arithmetic as `pair_term`'s, written straight into the arrays.
-                // Candidates first, then the terms in place (as in `Scan::plain`).
+                // same arithmetic as `pair_term`'s; candidates first, then the terms in place
+                // (as in `Scan::plain`).
                 let re2 = re_f * re_f;
                 let first = out.used;
                 let m = self.candidates(i, lj, cells, re2, out);

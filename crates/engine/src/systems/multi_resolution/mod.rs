@@ -347,6 +347,33 @@ mod tests {
     }
 
     #[test]
+    fn hydrostatic_fictitious_pressures_run_with_every_gradient_form() {
+        // still_water_mr.ron (hydrostatic fictitious pressures, the symmetric form with the
+        // coarse correction: both hydrostatic parts kept) with the forms that keep one part
+        // only: before the pair blocks were filled in place these stopped at the first step
+        // (the kept part's array fell out of step with the pairs: an index out of bounds).
+        // Each runs 60 steps, and every block's hydrostatic terms are one per pair, as the
+        // gradient reads them.
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/still_water_mr.ron")).unwrap();
+        let base = Scene::from_ron(&text).unwrap();
+        assert_eq!(base.numerics.fictitious_pressure, FictitiousPressure::Hydrostatic);
+        for (form, correction) in [
+            (PressureGradientForm::Symmetric, GradientCorrection::Off),
+            (PressureGradientForm::MinimumPressure, GradientCorrection::Coarse),
+            (PressureGradientForm::MinimumPressure, GradientCorrection::Off),
+        ] {
+            let mut scene = base.clone();
+            (scene.numerics.pressure_gradient, scene.numerics.gradient_correction) = (form, correction);
+            let mut sim = Simulation::new(&scene, 2).unwrap();
+            for _ in 0..60 {
+                sim.step().unwrap_or_else(|b| panic!("{form:?}, {correction:?}: {b}"));
+            }
+            let pairs = sim.world().resource::<PairList>();
+            assert!(pairs.blocks.iter().all(|b| b.h.len() == b.j.len() && b.hj.is_empty()), "{form:?}, {correction:?}");
+        }
+    }
+
+    #[test]
     fn corrected_gradient_is_exact_on_a_sheared_coarse_lattice() {
         // Coarse water (alpha = 2, fine walls) whose rows are sheared: x += 0.3 (y - 0.3 m), a
         // lattice of parallelograms, on which sum g_ij = 0 but the gain is not the identity.
