@@ -52,8 +52,9 @@ pub(super) fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> Route
 
 /// The standard kernel's terms of two unsplit particles of one scale, `r = r_j - r_i` with
 /// `r2 = |r|^2 < re_f^2`: `(w, r w / r^2)`. The one arithmetic of [`Scan::plain`] and of the
-/// same-scale pairs of [`Scan::route`] (and of `pair_term`'s unsplit pairs), so that they give
-/// the same bits; a pair is kept only if `w > 0` (not so only at `re_f` to round-off).
+/// same-scale pairs of [`Scan::route`], so that they give the same bits (`pair_term`'s unsplit
+/// pairs compute the same expressions); a pair is kept only if `w > 0` (not so only at `re_f`
+/// to round-off).
 #[inline]
 fn standard_term(r: DVec2, r2: f64, re_f: f64) -> (f64, DVec2) {
     let w = weight(r2.sqrt(), re_f);
@@ -98,13 +99,12 @@ impl<'b> BlockFill<'b> {
         if self.blk.j.len() < want {
             // To the size wanted only: the new entries are zeroed (their capacity grows by
             // doubling), so that a block that had its size at the last step zeroes little.
-            let len = want;
-            self.blk.j.resize(len, 0);
-            self.blk.w.resize(len, 0.0);
-            self.blk.g.resize(len, DVec2::ZERO);
+            self.blk.j.resize(want, 0);
+            self.blk.w.resize(want, 0.0);
+            self.blk.g.resize(want, DVec2::ZERO);
             if self.hydrostatic {
-                self.blk.h.resize(len, DVec2::ZERO);
-                self.blk.hj.resize(len, DVec2::ZERO);
+                self.blk.h.resize(want, DVec2::ZERO);
+                self.blk.hj.resize(want, DVec2::ZERO);
             }
         }
     }
@@ -228,7 +228,7 @@ impl Scan<'_> {
         Some((sum, single))
     }
 
-    /// Writes the candidates of slot `i` on its own level `level` (within `cells` cells) whose
+    /// Writes the candidates of slot `i` on level `level` (within `cells` cells) whose
     /// current position is within `re2` (squared) of `i`'s, at `out.used` on: their slots in
     /// `j` and squared distances in `w`, in the scan's order, without moving `out.used`.
     /// Returns how many. No branch on the distance: every candidate is written and the end
