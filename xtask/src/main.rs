@@ -14,6 +14,8 @@
 //! - `validate`: the dam-break surge front at the paper resolution and at 2x and 4x coarser
 //!   spacing against Martin & Moyce (1952) and Koshizuka & Oka (1996): RMS of `Z` for
 //!   `T <= 3`. Writes the paper-resolution front to `docs/validation/dam_break_front.csv`.
+//!   Then the continuity model's fronts (`--only continuity` runs them alone, `--set PATH=VALUE`
+//!   changes an option on them).
 //! - `choices`: the open numerical choices measured side by side (docs/method-choices.md).
 //! - `landslide`: the submarine landslide, single against multi-resolution, with two
 //!   single-resolution runs as the yardstick of numerical noise; profile differences and event
@@ -70,7 +72,7 @@ fn main() -> ExitCode {
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
         Some("pressure") => pressure::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench --scale [--steps N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench --scale [--steps N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {

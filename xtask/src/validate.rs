@@ -1,4 +1,6 @@
-//! `cargo xtask validate`: the dam-break front against the published experiments.
+//! `cargo xtask validate [--only continuity] [--set PATH=VALUE ...]`: the dam-break surge front
+//! against the published experiments (`--only continuity`: the continuity model's part alone,
+//! with the overrides on its runs).
 
 use mrmps_engine::scene::Scene;
 use mrmps_engine::validation::{best_time_shift, first_probe_series, front_dimensionless, interpolate, read_xy_csv, rms_against};
@@ -35,14 +37,37 @@ fn largest_distance(front: &[(f64, f64)], other: &[(f64, f64)]) -> f64 {
     front.iter().zip(other).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max)
 }
 
-pub fn run(_args: &[String]) -> Result<(), String> {
+pub fn run(args: &[String]) -> Result<(), String> {
     let root = crate::root();
-    let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
+    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
+    if !matches!(only, None | Some("continuity")) {
+        return Err("usage: cargo xtask validate [--only continuity] [--set PATH=VALUE ...]".into());
+    }
+    // Overrides on the continuity model's runs (an option of it measured on and off).
+    let sets: Vec<mrmps_engine::overrides::Override> = args
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| *a == "--set")
+        .filter_map(|(k, _)| args.get(k + 1))
+        .map(|v| mrmps_engine::overrides::Override::parse(v))
+        .collect::<Result<_, _>>()?;
     let read = |name: &str| -> Result<Vec<(f64, f64)>, String> {
         read_xy_csv(&std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?)
     };
-    let mm = read("martin_moyce_1952_n2_2_front.csv")?;
-    let ko = read("koshizuka_oka_1996_front_experiment.csv")?;
+    // The experiments: Martin & Moyce's and Koshizuka & Oka's fronts.
+    let data = (read("martin_moyce_1952_n2_2_front.csv")?, read("koshizuka_oka_1996_front_experiment.csv")?);
+    if only.is_none() {
+        paper_and_multi_resolution(&root, &data)?;
+    }
+    continuity(&root, &data, &sets)
+}
+
+/// Martin & Moyce's front and Koshizuka & Oka's, `(T, Z)`.
+type Experiments = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+/// The fronts of the shipped scenes at three resolutions, and of the multi-resolution ones.
+fn paper_and_multi_resolution(root: &std::path::Path, (mm, ko): &Experiments) -> Result<(), String> {
+    let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
     println!("dam break surge front, RMS of Z = x/a over the data points with T <= {T_MAX}");
     println!(
         "{:>10} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22} {:>22} {:>22}",
@@ -67,13 +92,13 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             sr_fronts.push(front.clone());
         }
         let zt = front_dimensionless(&front, A, G);
-        let (rm, nm) = rms_against(&zt, &mm, T_MAX)?;
-        let (rk, nk) = rms_against(&zt, &ko, T_MAX)?;
-        let (lo, hi) = lead_range(&zt, &mm, 0.8);
+        let (rm, nm) = rms_against(&zt, mm, T_MAX)?;
+        let (rk, nk) = rms_against(&zt, ko, T_MAX)?;
+        let (lo, hi) = lead_range(&zt, mm, 0.8);
         // The experiments' time origin includes the gate's opening: the constant delay that
         // aligns the simulated front best, and the RMS after it (issue 16).
-        let (sm, am) = best_time_shift(&zt, &mm, T_MAX, 1.0);
-        let (sk, ak) = best_time_shift(&zt, &ko, T_MAX, 1.0);
+        let (sm, am) = best_time_shift(&zt, mm, T_MAX, 1.0);
+        let (sk, ak) = best_time_shift(&zt, ko, T_MAX, 1.0);
         println!(
             "{:>10.4} {:>10} {:>8} {:>9.1} {:>9.3} ({:>2}) {:>9.3} ({:>2}) {:>13.3} to {:.3} {:>14.3}, {:.3} {:>16.3}, {:.3}",
             s.numerics.spacing_m * 1e3,
@@ -122,16 +147,21 @@ pub fn run(_args: &[String]) -> Result<(), String> {
             s_mr.validate().map_err(|e| e.to_string())?;
             let (front, steps, particles, wall) = front_series(&s_mr, 2)?;
             let zt = front_dimensionless(&front, A, G);
-            let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
-            let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
+            let (rm, _) = rms_against(&zt, mm, T_MAX)?;
+            let (rk, _) = rms_against(&zt, ko, T_MAX)?;
             let dev = largest_distance(&front, front_sr);
             println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
         }
     }
+    Ok(())
+}
 
+/// The fronts with the continuity model, and `sets` after it.
+fn continuity(root: &std::path::Path, (mm, ko): &Experiments, sets: &[mrmps_engine::overrides::Override]) -> Result<(), String> {
     // The continuity model of `cargo xtask pressure` (issue 16): the front must not pay for the
     // smoother pressure.
-    let overrides = mrmps_engine::validation::continuity_overrides();
+    let mut overrides = mrmps_engine::validation::continuity_overrides();
+    overrides.extend(sets.iter().cloned());
     println!("\nwith the continuity model ({}), paper resolution:", overrides.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(", "));
     println!(
         "{:>20} {:>10} {:>8} {:>9} {:>14} {:>14} {:>22} {:>16}",
@@ -142,9 +172,9 @@ pub fn run(_args: &[String]) -> Result<(), String> {
         let (s, _) = Scene::load_with(&root.join(format!("scenes/{name}.ron")), &overrides).map_err(|e| e.to_string())?;
         let (front, steps, particles, wall) = front_series(&s, 2)?;
         let zt = front_dimensionless(&front, A, G);
-        let (rm, _) = rms_against(&zt, &mm, T_MAX)?;
-        let (rk, _) = rms_against(&zt, &ko, T_MAX)?;
-        let (sm, am) = best_time_shift(&zt, &mm, T_MAX, 1.0);
+        let (rm, _) = rms_against(&zt, mm, T_MAX)?;
+        let (rk, _) = rms_against(&zt, ko, T_MAX)?;
+        let (sm, am) = best_time_shift(&zt, mm, T_MAX, 1.0);
         let dev = match &sr {
             None => {
                 sr = Some(front.clone());

@@ -12,6 +12,7 @@ pub fn main(args: &[String]) {
         sim.step().unwrap_or_else(|b| panic!("{b}"));
     }
     let (builds_before, stages_before) = (sim.world().resource::<mrmps_engine::neighbours::CellGrid>().builds, sim.stage_seconds());
+    let copies_before = sim.ecs_copy_seconds();
     let start = std::time::Instant::now();
     for _ in 0..steps {
         sim.step().unwrap_or_else(|b| panic!("{b}"));
@@ -28,4 +29,6 @@ pub fn main(args: &[String]) {
     for ((stage, s), (_, before)) in sim.stage_seconds().into_iter().zip(stages_before) {
         println!("  {:>18} {:.3}", stage.name(), s - before);
     }
+    let copies = sim.ecs_copy_seconds();
+    println!("  {:>18} {:.3}\n  {:>18} {:.3}", "ECS copy in", copies.0 - copies_before.0, "ECS copy out", copies.1 - copies_before.1);
 }

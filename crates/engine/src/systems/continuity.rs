@@ -192,13 +192,17 @@ pub fn wall_pressure_from_fluid(params: Res<MpsParams>, clock: Res<SimClock>, pa
 }
 
 /// Artificial viscosity on the compression of pairs (the momentum part of delta-SPH,
-/// Monaghan's form, Antuono et al. 2010): `du_i/dt = alpha c s_i d/n0 sum_j pi_ij g_ij`,
-/// `pi_ij = (u_j - u_i) . r_ij / r_ij^2`, over the pressured neighbours, after the pressure
+/// Monaghan's form, Antuono et al. 2010): `du_i/dt = alpha c d/n0 sum_j s_ij pi_ij g_ij`,
+/// `pi_ij = (u_j - u_i) . r_ij / r_ij^2`, `s_ij` the mean of the spacings the two particles'
+/// pair terms were evaluated at (`l0` in one level), over the pressured neighbours, after the pressure
 /// correction, moving the particle as the correction does (`r += dt du`). It damps the
 /// acoustic waves that the carried density no longer forgets from step to step (the
 /// number-density pressure is rebuilt from the positions every step): without it still water
 /// rings at +-5 % of `rho g h` for the whole run. A pair that approaches is pushed apart, one
-/// that separates held together, equally and oppositely (`g_ji = -g_ij` in one level).
+/// that separates held together, equally and oppositely in momentum (`g_ji = -g_ij` in one
+/// level; across scales `m_i g_ij = -m_j g_ji` with the balanced interface forces, and `s_ij`
+/// is the same on both sides: with each side's own spacing, a split coarse particle and an
+/// unsplit one exchanged unequal momenta).
 pub fn artificial_viscosity(
     params: Res<MpsParams>,
     clock: Res<SimClock>,
@@ -236,6 +240,7 @@ pub fn artificial_viscosity(
                 }
             }
             let normal = towards_wall.normalize_or_zero();
+            let s_i = pair_spacing(&params, t, i, multi);
             let mut sum = DVec2::ZERO;
             for e in a..b {
                 let j = blk.j[e] as usize;
@@ -249,10 +254,14 @@ pub fn artificial_viscosity(
                 // (with the whole relative velocity the floor drags the front back, 0.28 in Z
                 // at 0.25 s of the paper dam break).
                 let du = if role[j] == Role::Fluid { du } else { normal * du.dot(normal) };
-                sum += g * (du.dot(r) / r.length_squared());
+                let pi = du.dot(r) / r.length_squared();
+                // Across scales, the pair's mean spacing, the same on both sides: with the
+                // balanced pair factors (`m_i g_ij = -m_j g_ji`) the two velocity changes are
+                // then equal and opposite in momentum, as within a level.
+                sum += g * if multi { 0.5 * (s_i + pair_spacing(&params, t, j, multi)) * pi } else { pi };
             }
-            let s = pair_spacing(&params, t, i, multi);
-            *o = sum * (scale * s * dt);
+            // One level: the spacing is the same for every pair, taken out of the sum.
+            *o = sum * (scale * if multi { 1.0 } else { s_i } * dt);
         }
     });
     let t = &mut *table;
@@ -332,6 +341,65 @@ mod tests {
         let rho0 = sim.params().rho0;
         let worst = before.iter().zip(&after).map(|(a, b)| (a - b).abs() / rho0).fold(0.0, f64::max);
         assert!(worst < 1e-5, "density changed by {worst} of rho0 in one step");
+    }
+
+    #[test]
+    fn the_viscosity_conserves_momentum_across_scales() {
+        // A fine left half and a coarse right half (alpha = 2, blended splits, balanced
+        // interface forces), one step in so that the pair list holds every kind of pair across
+        // the interface (fine-coarse, split-unsplit, blended). The fluid away from the walls
+        // (and within 0.2 m of the interface) is given a velocity field and the rest none, so
+        // that no wall pair acts; the viscosity's velocity changes, weighted by the particles'
+        // masses (spacing^2), must then sum to zero: to round-off, 1e-12 of their sum of
+        // magnitudes. (With each side's own spacing instead of the pair's mean, the split and
+        // unsplit coarse particles exchange unequal momenta: 6e-4 of it, measured.)
+        use bevy_ecs::system::RunSystemOnce;
+        let text = r#"Scene(
+            name: "viscosity_interface",
+            numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+                       sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0,
+                       density: Continuity(diffusion: 0.1, viscosity: 0.5), gradient_correction: All,
+                       gravity_ramp_s: 0.0, coarse_split: Blended),
+            end_time_s: 0.1,
+            tank: (width_m: 0.96, height_m: 0.6),
+            levels: [(spacing_ratio: 2)],
+            fluid: [
+                (min_m: (0.0, 0.0), max_m: (0.48, 0.6)),
+                (min_m: (0.48, 0.0), max_m: (0.96, 0.6), level: 1),
+            ],
+        )"#;
+        let scene = Scene::from_ron(text).unwrap();
+        scene.validate().unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let p = sim.params();
+        let world = sim.world_mut();
+        let moving = |x: DVec2| (x.x - 0.48).abs() < 0.2 && (0.15..=0.45).contains(&x.y);
+        let before: Vec<DVec2> = {
+            let mut t = world.resource_mut::<ParticleTable>();
+            for i in 0..t.len() {
+                let x = t.pos[i];
+                t.vel[i] = if t.role[i] == Role::Fluid && moving(x) { DVec2::new((20.0 * x.y).sin(), (17.0 * x.x).cos()) * 0.3 } else { DVec2::ZERO };
+            }
+            t.vel.clone()
+        };
+        world.run_system_once(artificial_viscosity).unwrap();
+        let t = world.resource::<ParticleTable>();
+        let (mut total, mut magnitude, mut across) = (DVec2::ZERO, 0.0, 0);
+        for i in 0..t.len() {
+            if t.role[i] != Role::Fluid {
+                assert_eq!(t.vel[i], before[i]);
+                continue;
+            }
+            let m = p.spacing(t.level[i]).powi(2);
+            let dm = (t.vel[i] - before[i]) * m;
+            total += dm;
+            magnitude += dm.length();
+            across += usize::from(!t.single_scale[i]);
+        }
+        assert!(magnitude > 0.0 && across > 20, "the field must act across the interface ({across} slots)");
+        println!("momentum change {:.1e} of its sum of magnitudes", total.length() / magnitude);
+        assert!(total.length() < 1e-12 * magnitude, "momentum change {total} against {magnitude}");
     }
 
     #[test]
