@@ -56,6 +56,21 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the repository").to_path_buf()
 }
 
+/// The value after the first `flag` (e.g. `--only`) in `args`, if any.
+pub fn flag_value<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
+    args.iter().position(|a| a == flag).and_then(|k| args.get(k + 1)).map(String::as_str)
+}
+
+/// Every `--set PATH=VALUE` of `args`, parsed (scene overrides, as `mrmps run --set` takes them).
+pub fn set_overrides(args: &[String]) -> Result<Vec<mrmps_engine::overrides::Override>, String> {
+    args.iter()
+        .enumerate()
+        .filter(|(_, a)| *a == "--set")
+        .filter_map(|(k, _)| args.get(k + 1))
+        .map(|v| mrmps_engine::overrides::Override::parse(v))
+        .collect()
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {

@@ -63,11 +63,11 @@ impl Model {
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
-    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
+    let only = crate::flag_value(args, "--only");
     if !matches!(only, None | Some("still") | Some("dam") | Some("impact")) {
         return Err("usage: cargo xtask pressure [--only still|dam|impact] [--model paper|continuity] [--set PATH=VALUE ...]".into());
     }
-    let models = match args.iter().position(|a| a == "--model").and_then(|k| args.get(k + 1)).map(String::as_str) {
+    let models = match crate::flag_value(args, "--model") {
         None => vec![Model::Paper, Model::Continuity],
         Some("paper") => vec![Model::Paper],
         Some("continuity") => vec![Model::Continuity],
@@ -77,13 +77,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         println!("model continuity: {path}={value}");
     }
     // Overrides applied to every scene measured (an option on and off, side by side).
-    let sets: Vec<Override> = args
-        .iter()
-        .enumerate()
-        .filter(|(_, a)| *a == "--set")
-        .filter_map(|(k, _)| args.get(k + 1))
-        .map(|v| Override::parse(v))
-        .collect::<Result<_, _>>()?;
+    let sets = crate::set_overrides(args)?;
     for o in &sets {
         println!("override on every scene: {o}");
     }

@@ -45,8 +45,8 @@ fn out_of_bounds(bad: &Option<String>) -> String {
 pub fn run(args: &[String]) -> Result<(), String> {
     let root = crate::root();
     // `--only TEXT`: just the cases whose name contains TEXT.
-    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).cloned();
-    let wanted = |case: &str| only.as_ref().is_none_or(|o| case.contains(o.as_str()));
+    let only = crate::flag_value(args, "--only");
+    let wanted = |case: &str| only.is_none_or(|o| case.contains(o));
     let load = |name: &str| Scene::load(&root.join("scenes").join(name)).map_err(|e| e.to_string());
     let mut failed = Vec::new();
     let mut report = |case: &str, ok: bool, figures: String| {

@@ -39,18 +39,12 @@ fn largest_distance(front: &[(f64, f64)], other: &[(f64, f64)]) -> f64 {
 
 pub fn run(args: &[String]) -> Result<(), String> {
     let root = crate::root();
-    let only = args.iter().position(|a| a == "--only").and_then(|k| args.get(k + 1)).map(String::as_str);
+    let only = crate::flag_value(args, "--only");
     if !matches!(only, None | Some("continuity")) {
         return Err("usage: cargo xtask validate [--only continuity] [--set PATH=VALUE ...]".into());
     }
     // Overrides on the continuity model's runs (an option of it measured on and off).
-    let sets: Vec<mrmps_engine::overrides::Override> = args
-        .iter()
-        .enumerate()
-        .filter(|(_, a)| *a == "--set")
-        .filter_map(|(k, _)| args.get(k + 1))
-        .map(|v| mrmps_engine::overrides::Override::parse(v))
-        .collect::<Result<_, _>>()?;
+    let sets = crate::set_overrides(args)?;
     let read = |name: &str| -> Result<Vec<(f64, f64)>, String> {
         read_xy_csv(&std::fs::read_to_string(root.join("assets").join(name)).map_err(|e| e.to_string())?)
     };

@@ -194,8 +194,8 @@ pub fn wall_pressure_from_fluid(params: Res<MpsParams>, clock: Res<SimClock>, pa
 /// Artificial viscosity on the compression of pairs (the momentum part of delta-SPH,
 /// Monaghan's form, Antuono et al. 2010): `du_i/dt = alpha c d/n0 sum_j s_ij pi_ij g_ij`,
 /// `pi_ij = (u_j - u_i) . r_ij / r_ij^2`, `s_ij` the mean of the spacings the two particles'
-/// pair terms were evaluated at (`l0` in one level), over the pressured neighbours, after the pressure
-/// correction, moving the particle as the correction does (`r += dt du`). It damps the
+/// pair terms were evaluated at (`l0` in one level), over the pressured neighbours, after the
+/// pressure correction, moving the particle as the correction does (`r += dt du`). It damps the
 /// acoustic waves that the carried density no longer forgets from step to step (the
 /// number-density pressure is rebuilt from the positions every step): without it still water
 /// rings at +-5 % of `rho g h` for the whole run. A pair that approaches is pushed apart, one
