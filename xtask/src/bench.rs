@@ -165,7 +165,58 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// `cargo xtask bench --whole [--rounds N]`: issue 17's whole run against the benchmark, side by
+/// side: in each round (default 3) the benchmark's 2,000 steps on 2 threads, then `mrmps run
+/// scenes/dam_break.ron --until 0.3 --threads 2` (the program, with its outputs); each round's
+/// ratio of the two rates and their median. Alternating them spreads the machine's drift over
+/// both, which two commands run minutes apart do not.
+fn run_whole(args: &[String]) -> std::result::Result<(), String> {
+    let mut rounds = 3usize;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--rounds" => rounds = it.next().and_then(|s| s.parse().ok()).filter(|n| *n > 0).ok_or("--rounds takes a number >= 1")?,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    let root = crate::root();
+    let built = std::process::Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "mrmps"]).current_dir(&root).status();
+    if !built.map_err(|e| e.to_string())?.success() {
+        return Err("cargo build -p mrmps failed".into());
+    }
+    let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
+    let out = std::env::temp_dir().join(format!("mrmps-bench-whole-{}", std::process::id()));
+    println!("dam_break: the benchmark (2000 steps after 50, 2 threads) and the whole run to 0.3 s (mrmps run, 2 threads), alternated");
+    println!("{:>6} {:>22} {:>22} {:>8}", "round", "bench [p-steps/s]", "whole run [p-steps/s]", "ratio");
+    let mut ratios = Vec::new();
+    for k in 1..=rounds {
+        let b = measure(&scene, 2, 2000)?;
+        let bench = b.particles as f64 * b.steps as f64 / b.wall;
+        let o = std::process::Command::new(root.join("target/release/mrmps"))
+            .args(["run", "scenes/dam_break.ron", "--threads", "2", "--force", "--until", "0.3"])
+            .arg("--out")
+            .arg(&out)
+            .env("CI", "1")
+            .current_dir(&root)
+            .output()
+            .map_err(|e| e.to_string())?;
+        if !o.status.success() {
+            return Err(String::from_utf8_lossy(&o.stderr).into_owned());
+        }
+        let whole = crate::overhead::summary_number(&out.join("summary.json"), "particle_steps_per_s")?;
+        println!("{k:>6} {bench:>22.3e} {whole:>22.3e} {:>8.3}", whole / bench);
+        ratios.push(whole / bench);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    ratios.sort_by(f64::total_cmp);
+    println!("median ratio whole run / benchmark: {:.3} (issue 17 asks for at least 0.9)", ratios[ratios.len() / 2]);
+    Ok(())
+}
+
 pub fn run(args: &[String]) -> std::result::Result<(), String> {
+    if args.first().map(String::as_str) == Some("--whole") {
+        return run_whole(&args[1..]);
+    }
     if args.first().map(String::as_str) == Some("--scale") {
         return run_scale(&args[1..]);
     }

@@ -5,6 +5,8 @@
 //!   `bench --scale [--steps N]`: the dam break at l0, l0/2, l0/4 and l0/8 (15 k to 850 k
 //!   particles), N steps each (default 200) on 2 threads, each in a process of its own, the
 //!   faster of two rounds: particle-steps/s, peak memory per particle, stage shares.
+//!   `bench --whole [--rounds N]`: the benchmark's 2,000 steps and the whole `mrmps run` of the
+//!   dam break to 0.3 s alternated, N rounds (default 3): each round's ratio and the median.
 //! - `bench-kernel [--repeat N] [--mr]`: the number-density pair loop alone, N calls on 1 and 2
 //!   threads after 200 steps and at t = 0.1 s (seconds; for judging a change to the hottest
 //!   kernel); with `--mr` the multi-resolution number density against it, side by side.
@@ -87,7 +89,7 @@ fn main() -> ExitCode {
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
         Some("pressure") => pressure::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench --scale [--steps N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
+        _ => Err("usage: cargo xtask <bench [--steps N] | bench --scale [--steps N] | bench --whole [--rounds N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {

@@ -7,12 +7,18 @@
 use std::path::Path;
 use std::process::Command;
 
-fn wall_of(summary: &Path) -> Result<f64, String> {
+/// The number under `key` at the top level of a run's `summary.json`.
+pub fn summary_number(summary: &Path, key: &str) -> Result<f64, String> {
     let text = std::fs::read_to_string(summary).map_err(|e| format!("{}: {e}", summary.display()))?;
-    let at = text.find("\"wall_s\":").ok_or("no wall_s in summary.json")?;
-    let rest = &text[at + 9..];
+    let tag = format!("\"{key}\":");
+    let at = text.find(&tag).ok_or(format!("no {key} in summary.json"))?;
+    let rest = &text[at + tag.len()..];
     let end = rest.find([',', '\n', '}']).unwrap_or(rest.len());
-    rest[..end].trim().parse().map_err(|e| format!("wall_s: {e}"))
+    rest[..end].trim().parse().map_err(|e| format!("{key}: {e}"))
+}
+
+fn wall_of(summary: &Path) -> Result<f64, String> {
+    summary_number(summary, "wall_s")
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {

@@ -90,25 +90,32 @@ impl fmt::Display for Blowup {
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct Health(pub Option<Blowup>);
 
-/// Advances the clock and picks the next time step from the largest fluid speed.
+/// Stage 9: advances the clock, picks the next time step from the largest fluid speed, and
+/// stops the run on the first fluid particle in a bad state ([`Health`]), from one walk over
+/// the table ([`survey`]).
 pub fn advance_clock(
-    params: Res<MpsParams>,
+    (params, domain, bodies): (Res<MpsParams>, Res<Domain>, Res<RigidBodies>),
     table: Res<ParticleTable>,
     mut clock: ResMut<SimClock>,
     mut stats: ResMut<StepStats>,
     mut extremes: ResMut<RunExtremes>,
+    mut health: ResMut<Health>,
 ) {
-    *stats = measure(&table, &params);
-    clock.time += clock.dt;
+    let time = clock.time + clock.dt;
+    let bad;
+    (*stats, bad) = survey(&table, &params, &domain, &bodies, time);
+    clock.time = time;
     extremes.absorb(&stats, clock.time);
     clock.step += 1;
     if stats.max_speed.is_finite() {
         clock.dt = params.time_step(stats.max_speed);
     }
+    if let (None, Some(i)) = (&health.0, bad) {
+        health.0 = Some(blowup(&table, &params, &domain, &bodies, &clock, i));
+    }
 }
 
-/// Slots per task of the parallel passes over the table here: each is a plain loop, a few
-/// flops per slot.
+/// Slots per task of the walk over the table here: a plain loop, a few flops per slot.
 const CHUNK: usize = 4096;
 
 /// The slots `0..len` in runs of [`CHUNK`], in parallel.
@@ -117,96 +124,102 @@ fn chunks(len: usize) -> impl rayon::iter::IndexedParallelIterator<Item = std::o
     (0..len.div_ceil(CHUNK)).into_par_iter().map(move |c| c * CHUNK..((c + 1) * CHUNK).min(len))
 }
 
-/// Health numbers of the fluid in `table`.
-pub fn measure(table: &ParticleTable, params: &MpsParams) -> StepStats {
-    use rayon::prelude::*;
-    // Largest speed squared, smallest and largest n/n0, largest pressure. Each is an extreme,
-    // exact in any order, so the parallel reduction gives the serial loop's numbers.
-    type Extremes = (f64, f64, f64, f64);
-    let inv_n0 = 1.0 / params.n0;
-    let none: Extremes = (0.0, f64::INFINITY, 0.0, 0.0);
-    let join = |a: Extremes, b: Extremes| (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3));
-    let (speed2, n_min, n_max, p_max) = chunks(table.len())
-        .map(|slots| {
-            let mut acc = none;
-            for i in slots {
-                if table.role[i] == Role::Fluid {
-                    let r = table.n[i] * inv_n0;
-                    acc = join(acc, (table.vel[i].length_squared(), r, r, table.p[i]));
-                }
-            }
-            acc
-        })
-        .reduce(|| none, join);
-    StepStats { max_speed: speed2.sqrt(), min_n_ratio: n_min, max_n_ratio: n_max, max_pressure: p_max }
-}
-
 /// `n / n0` beyond which a fluid particle counts as crushed (a weakly compressible run stays
 /// within a few per cent of 1).
 pub const CRUSHED_N_RATIO: f64 = 1.5;
 
-/// Stops the run on a non-finite value, a fluid particle outside the domain or more than one
-/// spacing past a wall's inner face (through the wall) or a body's face (inside the body, where
-/// it is now), faster than the sound speed, or with
-/// `n / n0` above [`CRUSHED_N_RATIO`]. Reports the lowest slot at fault so that the message is
-/// the same on any thread count.
-pub fn check_health(
-    table: Res<ParticleTable>,
-    params: Res<MpsParams>,
-    domain: Res<Domain>,
-    bodies: Res<RigidBodies>,
-    clock: Res<SimClock>,
-    mut health: ResMut<Health>,
-) {
-    if health.0.is_some() {
-        return;
-    }
+/// The health numbers of the fluid in `table` and the lowest fluid slot at fault, if any, in
+/// one walk (at the end of a step that ends at `time`, s). A slot is at fault with a
+/// non-finite value, outside the domain or more than one spacing past a wall's inner face
+/// (through the wall) or a body's face (inside the body, where it is at `time`), faster than
+/// the sound speed, or with `n / n0` above [`CRUSHED_N_RATIO`]. The numbers are extremes and
+/// the slot the lowest, exact in any order, so the parallel walk gives the serial loop's
+/// results (the same message on any thread count).
+pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies: &RigidBodies, time: f64) -> (StepStats, Option<usize>) {
+    use rayon::prelude::*;
+    // Largest speed squared, smallest and largest n/n0, largest pressure, lowest slot at fault.
+    type Survey = (f64, f64, f64, f64, Option<usize>);
+    let inv_n0 = 1.0 / params.n0;
     let c2 = params.sound_speed * params.sound_speed;
     let crushed = CRUSHED_N_RATIO * params.n0;
-    let shift = bodies.displacements(clock.time);
-    // The lowest slot at fault, whatever the thread count.
-    use rayon::prelude::*;
-    let bad_in = |i: usize| {
-        table.role[i] == Role::Fluid
-            && !(table.pos[i].is_finite()
-                && table.vel[i].is_finite()
-                && table.p[i].is_finite()
-                && domain.contains(table.pos[i])
-                && domain.through_wall(table.pos[i]).is_none()
-                && bodies.inside(table.pos[i], &shift, domain.wall_tolerance).is_none()
-                && table.vel[i].length_squared() <= c2
-                && table.n[i] <= crushed)
-    };
-    let bad = chunks(table.len()).filter_map(|mut slots| slots.find(|&i| bad_in(i))).min();
-    if let Some(i) = bad {
-        let (x, u) = (table.pos[i], table.vel[i]);
-        // A non-finite value spreads down the step (pressure -> velocity -> position): the
-        // message names the first field of that chain that went bad, where it started.
-        let (field, what) = if !table.p[i].is_finite() {
-            ("pressure", format!("is not finite ({})", table.p[i]))
-        } else if !u.is_finite() {
-            ("velocity", format!("is not finite ({u})"))
-        } else if !x.is_finite() {
-            ("position", format!("is not finite ({x})"))
-        } else if !domain.contains(x) {
-            (
-                "position",
-                format!(
-                    "({:.4}, {:.4}) m left the domain [{:.4}, {:.4}] x [{:.4}, {:.4}] m",
-                    x.x, x.y, domain.min.x, domain.max.x, domain.min.y, domain.max.y
-                ),
-            )
-        } else if let Some(wall) = domain.through_wall(x) {
-            ("position", format!("({:.4}, {:.4}) m is through the {wall} (more than one spacing past its inner face)", x.x, x.y))
-        } else if let Some(body) = bodies.inside(x, &shift, domain.wall_tolerance) {
-            ("position", format!("({:.4}, {:.4}) m is inside the body {body:?} (more than one spacing past its faces)", x.x, x.y))
-        } else if u.length_squared() > c2 {
-            ("velocity", format!("{:.3} m/s exceeds the sound speed {} m/s", u.length(), params.sound_speed))
-        } else {
-            ("number density", format!("n/n0 = {:.3} is above {CRUSHED_N_RATIO}", table.n[i] / params.n0))
+    let shift = bodies.displacements(time);
+    let no_bodies = shift.is_empty();
+    let none: Survey = (0.0, f64::INFINITY, 0.0, 0.0, None);
+    let join = |a: Survey, b: Survey| {
+        let bad = match (a.4, b.4) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
         };
-        health.0 = Some(Blowup { step: clock.step, time: clock.time, particle: table.entity[i].index_u32(), field, what });
-    }
+        (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3), bad)
+    };
+    // The exact test of one fluid slot.
+    let bad_at = |i: usize| {
+        let (x, u) = (table.pos[i], table.vel[i]);
+        !(x.is_finite()
+            && u.is_finite()
+            && table.p[i].is_finite()
+            && domain.contains(x)
+            && domain.through_wall(x).is_none()
+            && bodies.inside(x, &shift, domain.wall_tolerance).is_none()
+            && u.length_squared() <= c2
+            && table.n[i] <= crushed)
+    };
+    let (speed2, n_min, n_max, p_max, bad) = chunks(table.len())
+        .map(|slots| {
+            let (mut speed2, mut n_min, mut n_max, mut p_max) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
+            let mut suspect = false;
+            for i in slots.clone() {
+                // Walls and fluid alternate along the cell order: the slot's role selects,
+                // without a branch, whether its values count.
+                let fluid = table.role[i] == Role::Fluid;
+                let (x, u, p, n) = (table.pos[i], table.vel[i], table.p[i], table.n[i]);
+                let (r, u2) = (n * inv_n0, u.length_squared());
+                // Plain comparisons: a NaN never wins them, as with `f64::max` and `min` (the
+                // exact test below reports it), and they leave the loop without a branch.
+                let (more, less) = (|a: f64, v: f64| if fluid && v > a { v } else { a }, |a: f64, v: f64| if fluid && v < a { v } else { a });
+                (speed2, n_min, n_max, p_max) = (more(speed2, u2), less(n_min, r), more(n_max, r), more(p_max, p));
+                // The cheap tests, each without a branch (`&`): in a run that goes well every
+                // fluid slot passes them, and the chunk needs no exact test.
+                let plain = x.is_finite() & u.is_finite() & p.is_finite() & domain.contains(x) & (u2 <= c2) & (n <= crushed);
+                suspect |= fluid & !(plain & no_bodies & domain.clear_of_walls(x));
+            }
+            let bad = if suspect { slots.into_iter().find(|&i| table.role[i] == Role::Fluid && bad_at(i)) } else { None };
+            (speed2, n_min, n_max, p_max, bad)
+        })
+        .reduce(|| none, join);
+    (StepStats { max_speed: speed2.sqrt(), min_n_ratio: n_min, max_n_ratio: n_max, max_pressure: p_max }, bad)
+}
+
+/// Why slot `i` is at fault ([`survey`]), as the run's stop.
+fn blowup(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies: &RigidBodies, clock: &SimClock, i: usize) -> Blowup {
+    let shift = bodies.displacements(clock.time);
+    let (x, u) = (table.pos[i], table.vel[i]);
+    // A non-finite value spreads down the step (pressure -> velocity -> position): the
+    // message names the first field of that chain that went bad, where it started.
+    let (field, what) = if !table.p[i].is_finite() {
+        ("pressure", format!("is not finite ({})", table.p[i]))
+    } else if !u.is_finite() {
+        ("velocity", format!("is not finite ({u})"))
+    } else if !x.is_finite() {
+        ("position", format!("is not finite ({x})"))
+    } else if !domain.contains(x) {
+        (
+            "position",
+            format!(
+                "({:.4}, {:.4}) m left the domain [{:.4}, {:.4}] x [{:.4}, {:.4}] m",
+                x.x, x.y, domain.min.x, domain.max.x, domain.min.y, domain.max.y
+            ),
+        )
+    } else if let Some(wall) = domain.through_wall(x) {
+        ("position", format!("({:.4}, {:.4}) m is through the {wall} (more than one spacing past its inner face)", x.x, x.y))
+    } else if let Some(body) = bodies.inside(x, &shift, domain.wall_tolerance) {
+        ("position", format!("({:.4}, {:.4}) m is inside the body {body:?} (more than one spacing past its faces)", x.x, x.y))
+    } else if u.length_squared() > params.sound_speed * params.sound_speed {
+        ("velocity", format!("{:.3} m/s exceeds the sound speed {} m/s", u.length(), params.sound_speed))
+    } else {
+        ("number density", format!("n/n0 = {:.3} is above {CRUSHED_N_RATIO}", table.n[i] / params.n0))
+    };
+    Blowup { step: clock.step, time: clock.time, particle: table.entity[i].index_u32(), field, what }
 }
 
 #[cfg(test)]
@@ -270,7 +283,8 @@ mod tests {
             t.vel[i] = glam::DVec2::new(0.0, -1.01 * c);
             i
         };
-        w.run_system_once(super::check_health).unwrap();
+        // The diagnostics stage on the table as it is.
+        w.run_system_once(super::advance_clock).unwrap();
         let b = w.resource::<super::Health>().0.clone().expect("not stopped");
         assert_eq!(b.field, "velocity");
         assert_eq!(b.particle, w.resource::<crate::neighbours::ParticleTable>().entity[i].index_u32());

@@ -177,6 +177,15 @@ impl Domain {
         }
     }
 
+    /// Whether `p` is certainly through no wall: within the inner faces (with the tolerance)
+    /// of a tank without a slope. A quick test before [`Domain::through_wall`], which decides
+    /// for the rest.
+    #[inline]
+    pub fn clear_of_walls(&self, p: DVec2) -> bool {
+        let tol = self.wall_tolerance;
+        self.slope.is_none() & (p.x >= -tol) & (p.x <= self.inner_width + tol) & (p.y >= -tol)
+    }
+
     /// Whether `p` is inside (boundary included).
     #[inline]
     pub fn contains(&self, p: DVec2) -> bool {

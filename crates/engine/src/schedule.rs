@@ -23,7 +23,7 @@
 //! engine's own, a scene's `plugins` block for a user's, [`crate::plugin`]), so a new term is
 //! a plugin, and the loop itself never changes.
 
-use crate::diagnostics::{advance_clock, check_health};
+use crate::diagnostics::advance_clock;
 use crate::neighbours::{bin_particles, guard_skin};
 use crate::params::MpsParams;
 use crate::plugin::{Plugin, PluginContext};
@@ -187,7 +187,7 @@ pub fn core_schedules() -> (Schedule, Schedule) {
     s.add_systems(equation_of_state::equation_of_state_eq7.in_set(MpsStep::EquationOfState));
     s.add_systems(correction::pressure_correction.in_set(MpsStep::Correction));
     s.add_systems(correction::write_back.in_set(MpsStep::Correction).after(correction::pressure_correction));
-    s.add_systems((advance_clock, check_health).chain().in_set(MpsStep::Diagnostics));
+    s.add_systems(advance_clock.in_set(MpsStep::Diagnostics));
     s.add_systems(sample_probes.run_if(probes_due).in_set(MpsStep::Output));
 
     // The initial evaluation: the same stages without the motion (no prediction, gradient,

@@ -54,8 +54,13 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
     for &k in keys {
         cell_start[k as usize + 1] += 1;
     }
-    for c in 0..cells {
-        cell_start[c + 1] += cell_start[c];
+    // The running sum in a register: `cell_start[c + 1] += cell_start[c]` waits on the store
+    // of the element before at each cell (most of the sort's time, over tens of thousands of
+    // cells: 150 -> 60 us a sort of the paper dam break, 1 thread).
+    let mut run = 0;
+    for c in cell_start.iter_mut() {
+        run += *c;
+        *c = run;
     }
     // Scratch kept between calls: a fresh vector of a cell count's size every step was mapped
     // and zeroed page by page.

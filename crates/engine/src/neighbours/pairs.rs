@@ -22,6 +22,11 @@ pub struct PairBlock {
     pub j: Vec<u32>,
     /// Weights `w(r_ij)` at the step's predicted positions.
     pub w: Vec<f64>,
+    /// Single-resolution scenes: the largest weight among each slot's pairs (0 for a slot with
+    /// none, and for ghosts), i.e. its nearest neighbour, so that a pass that only wants close
+    /// pairs (the collision model) skips the slots that have none without reading their
+    /// pairs. Empty in multi-resolution scenes.
+    pub w_max: Vec<f64>,
     /// Multi-resolution scenes only: the geometric factor of the pressure gradient,
     /// `sum r_mk w(r_mk) / r_mk^2` over the pair's (fictitious) particles, so that the
     /// gradient's pair term is `(P_j - Phat_i) g` or `(P_i + P_j) g`. Empty otherwise.

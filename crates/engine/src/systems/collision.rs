@@ -59,8 +59,10 @@ fn least_weight(p: &MpsParams, distance_ratio: f64, t: &ParticleTable) -> f64 {
 
 /// Each fluid slot's velocity change by the collisions, into `du`, from the velocities before
 /// any. With `least` (one level, [`least_weight`]) the pairs of a smaller weight are left out
-/// on the weight alone, read in order without looking their particles up (most pairs); the
-/// rest take the same test in the same order, so the result is bitwise the one without it.
+/// on the weight alone, read in order without looking their particles up (most pairs), and a
+/// slot whose heaviest pair ([`crate::neighbours::PairBlock::w_max`]) is lighter is skipped
+/// without reading its pairs (most slots); the rest take the same test in the same order, so
+/// the result is bitwise the one without it.
 /// Between levels the weights are sums over fictitious particles, and every pair is tested.
 fn velocity_changes(p: &MpsParams, c: crate::scene::Collision, pairs: &PairList, t: &ParticleTable, least: Option<f64>, du: &mut Vec<DVec2>) {
     du.resize(t.len(), DVec2::ZERO);
@@ -70,6 +72,10 @@ fn velocity_changes(p: &MpsParams, c: crate::scene::Collision, pairs: &PairList,
             let i = blk.first + k;
             *d = DVec2::ZERO;
             if role[i] != Role::Fluid {
+                continue;
+            }
+            // No pair of the slot as close as that: nothing to test (one level).
+            if least.is_some_and(|least| blk.w_max.get(k).is_some_and(|w| *w < least)) {
                 continue;
             }
             let si = p.spacing(level[i]);
@@ -122,6 +128,13 @@ mod tests {
         // As the step left it: the filter leaves most pairs out, and the same changes come out.
         let least = least_weight(&p, c.distance_ratio, &t);
         let total: usize = pairs.blocks.iter().map(|b| b.w.len()).sum();
+        // The slots' heaviest pairs, which let the filter skip a slot whole, are their pairs'.
+        for (i, _) in t.role.iter().enumerate().filter(|(_, r)| !r.is_ghost()) {
+            let b = &pairs.blocks[i / BLOCK];
+            assert_eq!(b.w_max[i % BLOCK], pairs.of(i).1.iter().fold(0.0, |a: f64, w| a.max(*w)), "slot {i}");
+        }
+        let skipped = (0..t.len()).filter(|&i| t.role[i] == Role::Fluid && pairs.blocks[i / BLOCK].w_max[i % BLOCK] < least).count();
+        assert!(skipped > t.role.iter().filter(|r| **r == Role::Fluid).count() / 2, "{skipped} fluid slots skipped whole");
         let kept = pairs.blocks.iter().flat_map(|b| b.w.iter()).filter(|w| **w >= least).count();
         assert!(kept < total / 4, "{kept} of {total} pairs kept");
         velocity_changes(&p, c, &pairs, &t, None, &mut all);

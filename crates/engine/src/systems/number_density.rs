@@ -20,6 +20,7 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
         blk.first = b * BLOCK;
         blk.offsets.clear();
         blk.offsets.push(0);
+        blk.w_max.clear();
         // Entries used so far; `j` and `w` are longer while the block fills (see below).
         let mut used = 0;
         for (k, n_i) in n_out.iter_mut().enumerate() {
@@ -49,14 +50,18 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
                 }
                 let start = used;
                 used += m;
-                let mut sum = 0.0;
+                let (mut sum, mut w_max) = (0.0, 0.0f64);
                 for w in &mut blk.w[start..used] {
                     *w = weight(w.sqrt(), re);
                     sum += *w;
+                    // A plain comparison (no NaN rule, unlike `f64::max`) keeps the loop tight.
+                    w_max = if *w > w_max { *w } else { w_max };
                 }
                 *n_i = sum;
+                blk.w_max.push(w_max);
             } else {
                 *n_i = 0.0;
+                blk.w_max.push(0.0);
             }
             blk.offsets.push(used as u32);
         }
