@@ -180,10 +180,7 @@ fn run_whole(args: &[String]) -> std::result::Result<(), String> {
         }
     }
     let root = crate::root();
-    let built = std::process::Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "mrmps"]).current_dir(&root).status();
-    if !built.map_err(|e| e.to_string())?.success() {
-        return Err("cargo build -p mrmps failed".into());
-    }
+    let mrmps = crate::build_mrmps()?;
     let scene = Scene::load(&root.join("scenes/dam_break.ron")).map_err(|e| e.to_string())?;
     let out = std::env::temp_dir().join(format!("mrmps-bench-whole-{}", std::process::id()));
     println!("dam_break: the benchmark (2000 steps after 50, 2 threads) and the whole run to 0.3 s (mrmps run, 2 threads), alternated");
@@ -192,7 +189,7 @@ fn run_whole(args: &[String]) -> std::result::Result<(), String> {
     for k in 1..=rounds {
         let b = measure(&scene, 2, 2000)?;
         let bench = b.particles as f64 * b.steps as f64 / b.wall;
-        let o = std::process::Command::new(root.join("target/release/mrmps"))
+        let o = std::process::Command::new(&mrmps)
             .args(["run", "scenes/dam_break.ron", "--threads", "2", "--force", "--until", "0.3"])
             .arg("--out")
             .arg(&out)

@@ -58,6 +58,17 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the repository").to_path_buf()
 }
 
+/// Builds the `mrmps` program (release) and gives its path, for the tasks that time or drive
+/// whole runs of it.
+pub fn build_mrmps() -> Result<PathBuf, String> {
+    let root = root();
+    let built = std::process::Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "mrmps"]).current_dir(&root).status();
+    if !built.map_err(|e| format!("cargo build -p mrmps: {e}"))?.success() {
+        return Err("cargo build -p mrmps failed".into());
+    }
+    Ok(root.join("target/release/mrmps"))
+}
+
 /// The value after the first `flag` (e.g. `--only`) in `args`, if any.
 pub fn flag_value<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
     args.iter().position(|a| a == flag).and_then(|k| args.get(k + 1)).map(String::as_str)

@@ -27,12 +27,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         None => 0.1,
     };
     let root = crate::root();
-    let ok =
-        Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "mrmps"]).current_dir(&root).status().map_err(|e| e.to_string())?;
-    if !ok.success() {
-        return Err("cargo build -p mrmps failed".into());
-    }
-    let exe = root.join("target/release/mrmps");
+    let exe = crate::build_mrmps()?;
     let dir = std::env::temp_dir().join(format!("mrmps-overhead-{}", std::process::id()));
     let (mut plain, mut logged) = (f64::INFINITY, f64::INFINITY);
     let mut size = 0;

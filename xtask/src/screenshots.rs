@@ -71,14 +71,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
         None => 0.2,
     };
     let root = crate::root();
-    run_ok(Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "mrmps"]).current_dir(&root), "cargo build -p mrmps")?;
+    let mrmps = crate::build_mrmps()?;
     let work = root.join("target/screenshots");
     let out = work.join("dam_break");
     let rrd = work.join("dam_break.rrd");
     std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
     // Few frames, so that the viewer has loaded them all when it takes its picture.
     run_ok(
-        Command::new(root.join("target/release/mrmps"))
+        Command::new(&mrmps)
             .args(["run", "scenes/dam_break.ron", "--threads", "2", "--force", "--vtk", "1000", "--rerun-every", "256"])
             .args(["--until", &until.to_string()])
             .arg("--out")
