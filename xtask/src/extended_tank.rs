@@ -135,6 +135,25 @@ fn variant(mr: &Scene, dx: f64, level: u8, k: usize) -> Scene {
     s
 }
 
+/// A configuration of the study by name, for the profiling aids (`cargo xtask diag run_for
+/// tank:FACTOR:VARIANT ...`): `VARIANT` is `sr` or the index into [`VARIANTS`] (0-3).
+pub fn study_scene(factor: u32, variant_name: &str) -> Result<Scene, String> {
+    let root = crate::root();
+    let sr = Scene::load(&root.join("scenes/landslide.ron")).map_err(|e| e.to_string())?;
+    let mr = Scene::load(&root.join("scenes/landslide_mr.ron")).map_err(|e| e.to_string())?;
+    let coarse = mr.fluid.iter().map(|b| b.level).max().unwrap_or(0);
+    let coarse_spacing = mr.numerics.spacing_m * mr.spacing_ratio(coarse) as f64;
+    let flat = sr.tank.slope.ok_or("landslide.ron has no slope")?.toe_x_m;
+    let dx = ((factor.max(1) - 1) as f64 * flat / coarse_spacing).round() * coarse_spacing;
+    match variant_name {
+        "sr" => Ok(extended_left(&sr, dx, 0)),
+        k => match k.parse::<usize>() {
+            Ok(k) if k < VARIANTS.len() => Ok(variant(&mr, dx, coarse, k)),
+            _ => Err(format!("variant {k:?}: sr or 0-{}", VARIANTS.len() - 1)),
+        },
+    }
+}
+
 /// A CSV row: factor, particles SR, wall SR, then (particles, wall) per variant.
 type Row = (u32, usize, f64, Vec<(usize, f64)>);
 

@@ -108,14 +108,14 @@ impl Simulation {
         // Built now, so that a schedule with ambiguous system order is an error here.
         init.initialize(&mut world).map_err(|e| format!("the initial schedule: {}", e.to_string(init.graph(), &world)))?;
         step.initialize(&mut world).map_err(|e| format!("the step schedule: {}", e.to_string(step.graph(), &world)))?;
-        pool.install(|| init.run(&mut world));
+        pool.install(|| with_workers_awake(|| init.run(&mut world)));
         Ok(Self { world, step, pool, counts })
     }
 
     /// Advances one time step. On a blow-up the state is left as the bad step made it.
     pub fn step(&mut self) -> Result<(), Blowup> {
         let (world, schedule) = (&mut self.world, &mut self.step);
-        self.pool.install(|| schedule.run(world));
+        self.pool.install(|| with_workers_awake(|| schedule.run(world)));
         match &self.world.resource::<Health>().0 {
             Some(b) => Err(b.clone()),
             None => Ok(()),
@@ -236,6 +236,50 @@ impl Simulation {
     }
 }
 
+/// Runs `work` on the current rayon worker while the pool's other worker polls for the jobs
+/// that `work`'s parallel loops hand out, instead of going to sleep between them. A step runs
+/// some thirty parallel loops, many of a few microseconds, with serial code between them; a
+/// sleeping worker is woken for each (a futex and, on a virtual machine, the idle core's wake),
+/// which measured 20-40 us a loop here, more than many loops' own work (docs/method-choices.md,
+/// "Second round"). Polling costs the second core for the step's serial parts, which it would
+/// not use anyway. With one thread `work` just runs; with more than two, one worker polls and
+/// the others sleep as before. Bitwise neutral: which core runs a job does not change what it
+/// computes (tests/determinism.rs).
+///
+/// No deadlock: the poller is `join`'s second job, the oldest in this worker's deque, so a
+/// thief takes it before any job of `work`'s loops, and this worker pops it back only once
+/// `work` has returned (the poll then ends at once).
+fn with_workers_awake<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if rayon::current_num_threads() < 2 {
+        return work();
+    }
+    /// Ends the polling however `work` ends (a panic included: no worker left polling).
+    struct Done<'a>(&'a AtomicBool);
+    impl Drop for Done<'_> {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Release);
+        }
+    }
+    let done = AtomicBool::new(false);
+    let (out, ()) = rayon::join(
+        || {
+            let _done = Done(&done);
+            work()
+        },
+        || {
+            while !done.load(Ordering::Acquire) {
+                if rayon::yield_now() == Some(rayon::Yield::Idle) {
+                    // Lets any other runnable thread (another simulation, a test) have the
+                    // core; returns at once when there is none.
+                    std::thread::yield_now();
+                }
+            }
+        },
+    );
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,5 +294,21 @@ mod tests {
             let e = Simulation::new(&scene, 1).err().expect("an invalid scene was accepted");
             assert!(e.contains("numerics.spacing_m"), "{e}");
         }
+    }
+
+    #[test]
+    fn the_polling_worker_runs_the_loops_and_stops_however_the_work_ends() {
+        use rayon::prelude::*;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        // Loops inside give what they give without the poller, many times over.
+        for _ in 0..200 {
+            let sum: u64 = pool.install(|| with_workers_awake(|| (0..10_000u64).into_par_iter().map(|k| k * k).sum()));
+            assert_eq!(sum, (0..10_000u64).map(|k| k * k).sum());
+        }
+        // A panic in the work reaches the caller (the poll does not spin on), and the pool
+        // still runs work after it.
+        let caught = pool.install(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| with_workers_awake(|| panic!("in the step")))));
+        assert!(caught.is_err());
+        assert_eq!(pool.install(|| with_workers_awake(|| (0..100u32).into_par_iter().sum::<u32>())), 4950);
     }
 }
