@@ -5,7 +5,8 @@
 //! input: tools for the engine's developers, not the user's interface (that is `mrmps`).
 //!
 //! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
-//! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps
+//! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps (SCENE
+//!   `tank:FACTOR:VARIANT`: a configuration of `cargo xtask extended-tank`)
 //! - `pair_stats SCENE T1,T2,...`: pairs per particle and the query order's scatter over a run
 //! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
 //!   speeds, particles as CSV, closest host distances between levels, over a run
