@@ -135,20 +135,44 @@ fn variant(mr: &Scene, dx: f64, level: u8, k: usize) -> Scene {
     s
 }
 
+/// The study's two scenes and what the extension's length follows from.
+struct Study {
+    sr: Scene,
+    mr: Scene,
+    /// `landslide_mr`'s coarse level (the extension's in the multi-resolution runs).
+    coarse: u8,
+    coarse_spacing: f64,
+    /// Length of the flat bottom, m (to the slope's toe).
+    flat: f64,
+}
+
+impl Study {
+    fn load() -> Result<Self, String> {
+        let root = crate::root();
+        let sr = Scene::load(&root.join("scenes/landslide.ron")).map_err(|e| e.to_string())?;
+        let mr = Scene::load(&root.join("scenes/landslide_mr.ron")).map_err(|e| e.to_string())?;
+        let coarse = mr.fluid.iter().map(|b| b.level).max().unwrap_or(0);
+        let coarse_spacing = mr.numerics.spacing_m * mr.spacing_ratio(coarse) as f64;
+        let flat = sr.tank.slope.ok_or("landslide.ron has no slope")?.toe_x_m;
+        Ok(Self { sr, mr, coarse, coarse_spacing, flat })
+    }
+
+    /// Metres added on the left for `factor`: a whole number of coarse spacings, so that the
+    /// coarse lattice stays aligned.
+    fn added_m(&self, factor: u32) -> f64 {
+        (factor.saturating_sub(1) as f64 * self.flat / self.coarse_spacing).round() * self.coarse_spacing
+    }
+}
+
 /// A configuration of the study by name, for the profiling aids (`cargo xtask diag run_for
 /// tank:FACTOR:VARIANT ...`): `VARIANT` is `sr` or the index into [`VARIANTS`] (0-3).
 pub fn study_scene(factor: u32, variant_name: &str) -> Result<Scene, String> {
-    let root = crate::root();
-    let sr = Scene::load(&root.join("scenes/landslide.ron")).map_err(|e| e.to_string())?;
-    let mr = Scene::load(&root.join("scenes/landslide_mr.ron")).map_err(|e| e.to_string())?;
-    let coarse = mr.fluid.iter().map(|b| b.level).max().unwrap_or(0);
-    let coarse_spacing = mr.numerics.spacing_m * mr.spacing_ratio(coarse) as f64;
-    let flat = sr.tank.slope.ok_or("landslide.ron has no slope")?.toe_x_m;
-    let dx = ((factor.max(1) - 1) as f64 * flat / coarse_spacing).round() * coarse_spacing;
+    let study = Study::load()?;
+    let dx = study.added_m(factor);
     match variant_name {
-        "sr" => Ok(extended_left(&sr, dx, 0)),
+        "sr" => Ok(extended_left(&study.sr, dx, 0)),
         k => match k.parse::<usize>() {
-            Ok(k) if k < VARIANTS.len() => Ok(variant(&mr, dx, coarse, k)),
+            Ok(k) if k < VARIANTS.len() => Ok(variant(&study.mr, dx, study.coarse, k)),
             _ => Err(format!("variant {k:?}: sr or 0-{}", VARIANTS.len() - 1)),
         },
     }
@@ -197,11 +221,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
             .collect::<Result<_, _>>()?,
         None => FACTORS.to_vec(),
     };
-    let sr = Scene::load(&root.join("scenes/landslide.ron")).map_err(|e| e.to_string())?;
-    let mr = Scene::load(&root.join("scenes/landslide_mr.ron")).map_err(|e| e.to_string())?;
-    let coarse = mr.fluid.iter().map(|b| b.level).max().unwrap_or(0);
-    let coarse_spacing = mr.numerics.spacing_m * mr.spacing_ratio(coarse) as f64;
-    let flat = sr.tank.slope.ok_or("landslide.ron has no slope")?.toe_x_m;
+    let study = Study::load()?;
     println!("extended tank, {SIM_TIME_S} s simulated per run, 2 threads; saving = 1 - wall MR / wall SR");
     print!("{:>6} {:>9} {:>9} {:>9}", "factor", "added [m]", "SR parts", "SR [s]");
     for v in VARIANTS {
@@ -220,9 +240,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
     csv.push('\n');
     let mut rows = Vec::new();
     for f in factors {
-        // A whole number of coarse spacings, so that the coarse lattice stays aligned.
-        let dx = ((f - 1) as f64 * flat / coarse_spacing).round() * coarse_spacing;
-        let single = timed(&extended_left(&sr, dx, 0))?;
+        let dx = study.added_m(f);
+        let single = timed(&extended_left(&study.sr, dx, 0))?;
         let (n_sr, w_sr) = (single.particles, single.wall_s);
         print!("{f:>6} {dx:>9.2} {n_sr:>9} {w_sr:>9.1}");
         let _ = write!(csv, "{f},{dx:.3},{n_sr},{w_sr:.3}");
@@ -230,7 +249,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         let first_near = (dx / SURFACE_BIN_M).round() as usize;
         let mut variants = Vec::new();
         for k in 0..VARIANTS.len() {
-            let multi = timed(&variant(&mr, dx, coarse, k))?;
+            let multi = timed(&variant(&study.mr, dx, study.coarse, k))?;
             let (n_mr, w_mr) = (multi.particles, multi.wall_s);
             let saving = 1.0 - w_mr / w_sr;
             let near = surface_gap(&multi.surface_m, &single.surface_m, first_near..single.surface_m.len());
