@@ -3,7 +3,7 @@
 use crate::components::Role;
 use crate::neighbours::ParticleTable;
 use crate::params::{Domain, MpsParams, SimClock};
-use crate::systems::rigid_motion::RigidBodies;
+use crate::systems::rigid_motion::{RigidBodies, clear_of_boxes};
 use bevy_ecs::prelude::*;
 use std::fmt;
 
@@ -143,7 +143,7 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
     let c2 = params.sound_speed * params.sound_speed;
     let crushed = CRUSHED_N_RATIO * params.n0;
     let shift = bodies.displacements(time);
-    let no_bodies = shift.is_empty();
+    let boxes = bodies.boxes(&shift);
     let none: Survey = (0.0, f64::INFINITY, 0.0, 0.0, None);
     let join = |a: Survey, b: Survey| {
         let bad = match (a.4, b.4) {
@@ -151,6 +151,22 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
             (x, y) => x.or(y),
         };
         (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3), bad)
+    };
+    // The quick tests of one slot, each without a branch (`&`; written out again in the walk
+    // below, where this closure measured slower): in a run that goes well every fluid slot
+    // passes them, and its chunk needs no exact test. Near a body (in its bounding box) or
+    // below the slope's face by more than the tolerance the exact test decides (without those
+    // two, every fluid slot of the landslide took the exact test: 7-9 % of its step).
+    let clear = |i: usize| {
+        let (x, u, p, n) = (table.pos[i], table.vel[i], table.p[i], table.n[i]);
+        x.is_finite()
+            & u.is_finite()
+            & p.is_finite()
+            & domain.contains(x)
+            & (u.length_squared() <= c2)
+            & (n <= crushed)
+            & clear_of_boxes(&boxes, x)
+            & domain.clear_of_walls(x)
     };
     // The exact test of one fluid slot.
     let bad_at = |i: usize| {
@@ -178,12 +194,11 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
                 // exact test below reports it), and they leave the loop without a branch.
                 let (more, less) = (|a: f64, v: f64| if fluid && v > a { v } else { a }, |a: f64, v: f64| if fluid && v < a { v } else { a });
                 (speed2, n_min, n_max, p_max) = (more(speed2, u2), less(n_min, r), more(n_max, r), more(p_max, p));
-                // The cheap tests, each without a branch (`&`): in a run that goes well every
-                // fluid slot passes them, and the chunk needs no exact test.
                 let plain = x.is_finite() & u.is_finite() & p.is_finite() & domain.contains(x) & (u2 <= c2) & (n <= crushed);
-                suspect |= fluid & !(plain & no_bodies & domain.clear_of_walls(x));
+                suspect |= fluid & !(plain & clear_of_boxes(&boxes, x) & domain.clear_of_walls(x));
             }
-            let bad = if suspect { slots.into_iter().find(|&i| table.role[i] == Role::Fluid && bad_at(i)) } else { None };
+            // The exact test only where the quick ones did not pass.
+            let bad = if suspect { slots.into_iter().find(|&i| table.role[i] == Role::Fluid && !clear(i) && bad_at(i)) } else { None };
             (speed2, n_min, n_max, p_max, bad)
         })
         .reduce(|| none, join);
@@ -308,5 +323,25 @@ mod tests {
         let b = sim.step().unwrap_err();
         assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
         assert!(b.to_string().contains("inside the body \"block\""), "{b}");
+    }
+
+    #[test]
+    fn a_fluid_particle_through_the_slope_stops_the_run_naming_the_slope() {
+        // A 45-degree slope from x = 0.145 m (between two diagonal rows of the lattice); the
+        // water block ends before its toe. A fluid particle put two spacings below the face
+        // (the tolerance is one), inside the slope's solid.
+        let text = SMALL
+            .replace("tank: (width_m: 0.2, height_m: 0.2)", "tank: (width_m: 0.2, height_m: 0.2, slope: Some((toe_x_m: 0.145, angle_deg: 45.0)))");
+        let scene = Scene::from_ron(&text).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let w = sim.world_mut();
+        let mut q = w.query::<(bevy_ecs::entity::Entity, &Role, &mut crate::components::Position)>();
+        let (e, _, mut x) = q.iter_mut(w).find(|(_, r, _)| **r == Role::Fluid).unwrap();
+        x.0 = glam::DVec2::new(0.18, 0.035 - 0.02 * 2f64.sqrt());
+        let id = e.index_u32();
+        let b = sim.step().unwrap_err();
+        assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
+        assert!(b.to_string().contains("through the slope"), "{b}");
     }
 }

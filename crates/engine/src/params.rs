@@ -178,12 +178,14 @@ impl Domain {
     }
 
     /// Whether `p` is certainly through no wall: within the inner faces (with the tolerance)
-    /// of a tank without a slope. A quick test before [`Domain::through_wall`], which decides
-    /// for the rest.
+    /// and not more than the tolerance below the slope, if any. A quick test before
+    /// [`Domain::through_wall`], which decides for the rest (every point it passes,
+    /// `through_wall` passes too: the same comparisons without the wall height's).
     #[inline]
     pub fn clear_of_walls(&self, p: DVec2) -> bool {
         let tol = self.wall_tolerance;
-        self.slope.is_none() & (p.x >= -tol) & (p.x <= self.inner_width + tol) & (p.y >= -tol)
+        let above_slope = self.slope.zip(self.slope_sin_cos).is_none_or(|(sl, sc)| sl.depth_below_with(sc, p.x, p.y) <= tol);
+        above_slope & (p.x >= -tol) & (p.x <= self.inner_width + tol) & (p.y >= -tol)
     }
 
     /// Whether `p` is inside (boundary included).

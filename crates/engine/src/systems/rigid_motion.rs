@@ -149,6 +149,12 @@ impl RigidBodies {
         (0..self.bodies.len()).map(|k| self.kinematics(k).displacement(t)).collect()
     }
 
+    /// Each body's bounding box displaced by `shift` (from [`Self::displacements`]), `(min,
+    /// max)`: a point outside every box is inside no body ([`clear_of_boxes`]).
+    pub fn boxes(&self, shift: &[DVec2]) -> Vec<(DVec2, DVec2)> {
+        self.shapes.iter().zip(shift).map(|(s, d)| (DVec2::new(s.min.0, s.min.1) + *d, DVec2::new(s.max.0, s.max.1) + *d)).collect()
+    }
+
     /// The first body (its name) that `p` lies more than `tol` inside, the bodies displaced by
     /// `shift` (from [`Self::displacements`]).
     pub fn inside(&self, p: DVec2, shift: &[DVec2], tol: f64) -> Option<&str> {
@@ -157,6 +163,13 @@ impl RigidBodies {
             (shape.depth_inside(q.x, q.y) > tol).then_some(name.as_str())
         })
     }
+}
+
+/// Whether `p` lies outside (or on the edge of) every box of `boxes` ([`RigidBodies::boxes`]):
+/// then it is inside no body, by any tolerance. A quick test before [`RigidBodies::inside`].
+#[inline]
+pub fn clear_of_boxes(boxes: &[(DVec2, DVec2)], p: DVec2) -> bool {
+    boxes.iter().all(|(lo, hi)| !((p.x > lo.x) & (p.x < hi.x) & (p.y > lo.y) & (p.y < hi.y)))
 }
 
 /// Moves every body particle to its place at the end of the step (`t + dt`; the clock
