@@ -269,7 +269,9 @@ impl Scan<'_> {
 
     /// Adds `scale` times the pair terms of reference `i` (level `li`, split to level `lf`;
     /// not split when `lf == li`) to `out`, merging with terms already there for the same
-    /// neighbour when `merge`, and, if given, `scale` times its gain tensor over pressured
+    /// neighbour when `merge` is `Some((from, end))`: the terms of an earlier route of `i`,
+    /// at `start..end`, of neighbours on levels `from` and coarser (a neighbour on a finer
+    /// level has none to merge with, and is not looked for), and, if given, `scale` times its gain tensor over pressured
     /// neighbours (self pairs included) to `gain`; returns `scale` times its number density
     /// (self term included). The terms go straight into the block `out`, the reference's
     /// from `start` on; with the hydrostatic terms asked for, `h` into `out.h` and `hm` into
@@ -281,7 +283,7 @@ impl Scan<'_> {
         li: usize,
         lf: usize,
         scale: f64,
-        merge: bool,
+        merge: Option<(usize, usize)>,
         out: &mut BlockFill,
         start: usize,
         mut gain: Option<&mut DVec3>,
@@ -298,7 +300,7 @@ impl Scan<'_> {
             if !self.grid.any_in_block(lj, self.binned[i], cells) {
                 continue;
             }
-            if alpha_i == 1 && alpha_j == 1 && !merge {
+            if alpha_i == 1 && alpha_j == 1 && merge.is_none() {
                 // Two unsplit particles of one scale (most pairs): the standard kernel, the
                 // same arithmetic as `pair_term`'s; candidates first, then the terms in place
                 // (as in `Scan::plain`).
@@ -340,7 +342,10 @@ impl Scan<'_> {
                     {
                         *b += t.b * scale;
                     }
-                    let existing = if merge { out.blk.j[start..out.used].iter().position(|&k| k as usize == j).map(|e| start + e) } else { None };
+                    let existing = match merge {
+                        Some((from, end)) if lj >= from => out.blk.j[start..end].iter().position(|&k| k as usize == j).map(|e| start + e),
+                        _ => None,
+                    };
                     match existing {
                         Some(e) => {
                             let blk = &mut *out.blk;
@@ -499,10 +504,13 @@ pub fn number_density_mr(
                 n = sum;
                 single_out[k] = single;
             } else if lambda < 1.0 {
-                n += scan.route(i, li, base, 1.0 - lambda, false, &mut out, start, wants_gain.then_some(&mut gain));
+                n += scan.route(i, li, base, 1.0 - lambda, None, &mut out, start, wants_gain.then_some(&mut gain));
             }
             if lambda > 0.0 {
-                n += scan.route(i, li, lf, lambda, lambda < 1.0, &mut out, start, wants_gain.then_some(&mut gain));
+                // A blended slot merges its split terms with those of the route just taken
+                // (levels `base` and coarser).
+                let merge = (lambda < 1.0).then_some((base, out.used));
+                n += scan.route(i, li, lf, lambda, merge, &mut out, start, wants_gain.then_some(&mut gain));
             }
             *n_i = n;
             gain_out[k] = gain;

@@ -317,7 +317,7 @@ mod tests {
                 let (mut blk, mut gain) = (PairBlock::default(), DVec3::ZERO);
                 let wants_gain = corrected && li > 0 && t.role[i] == Role::Fluid;
                 let mut fill = evaluation::BlockFill::new(&mut blk, i, false);
-                let n = 0.0 + scan.route(i, li, li, 1.0, false, &mut fill, 0, wants_gain.then_some(&mut gain));
+                let n = 0.0 + scan.route(i, li, li, 1.0, None, &mut fill, 0, wants_gain.then_some(&mut gain));
                 fill.finish(false);
                 let (kb, k) = (&pairs.blocks[i / BLOCK], i % BLOCK);
                 let (a, b) = (kb.offsets[k] as usize, kb.offsets[k + 1] as usize);
