@@ -27,6 +27,13 @@ pub struct PairBlock {
     /// pairs (the collision model) skips the slots that have none without reading their
     /// pairs. Empty in multi-resolution scenes.
     pub w_max: Vec<f64>,
+    /// Multi-resolution scenes with the collision model: the smallest `(r / d_c)^2` among each
+    /// slot's pairs (host distance `r` at the step's predicted positions over the pair's
+    /// collision distance; infinite for a slot with none), so that the collision model skips
+    /// the slots with no pair near enough, as `w_max` lets it on one level (between levels a
+    /// pair's weight is a sum over fictitious particles, not a distance). Infinite for every
+    /// slot without the collision model; empty in single-resolution scenes.
+    pub near_min: Vec<f64>,
     /// Multi-resolution scenes only: the geometric factor of the pressure gradient,
     /// `sum r_mk w(r_mk) / r_mk^2` over the pair's (fictitious) particles, so that the
     /// gradient's pair term is `(P_j - Phat_i) g` or `(P_i + P_j) g`. Empty otherwise.

@@ -35,8 +35,10 @@ pub fn collision_model(
     let p = *params;
     let t = &mut *table;
     let du = &mut scratch.0;
-    let least = (p.levels == 1).then(|| least_weight(&p, c.distance_ratio, t));
-    velocity_changes(&p, c, &pairs, t, least, du);
+    let drift = drift(t);
+    let least = (p.levels == 1).then(|| least_weight(&p, c.distance_ratio, drift));
+    let nearest = (p.levels > 1).then(|| nearest_bound(&p, c.distance_ratio, drift));
+    velocity_changes(&p, c, &pairs, t, least, nearest, du);
     let dt = clock.dt;
     t.vel.par_iter_mut().zip(t.pos.par_iter_mut()).zip(du.par_iter()).for_each(|((u, x), d)| {
         *u += *d;
@@ -44,17 +46,44 @@ pub fn collision_model(
     });
 }
 
+/// How far any slot can have moved since the pair list took its distances, m: the
+/// prediction's move since binning ([`ParticleTable::predicted_move_m`]) plus the move since
+/// binning measured now (the triangle inequality bounds the move since the prediction by
+/// their sum).
+fn drift(t: &ParticleTable) -> f64 {
+    let since_binning = t.pos.par_iter().zip(t.binned_at.par_iter()).map(|(x, b)| (*x - *b).length_squared()).reduce(|| 0.0, f64::max);
+    t.predicted_move_m + since_binning.sqrt()
+}
+
 /// The smallest weight a pair of a one-level scene can have had in the step's pair list and
-/// still be closer than the collision distance `distance_ratio l0` now. Every slot moved at
-/// most `drift` since the pair list took its distances (the prediction's move since binning,
-/// [`ParticleTable::predicted_move_m`], plus what moved it after, measured here), so such a
-/// pair was closer than `distance_ratio l0 + 2 drift` then.
-fn least_weight(p: &MpsParams, distance_ratio: f64, t: &ParticleTable) -> f64 {
-    let since_prediction = t.pos.par_iter().zip(t.binned_at.par_iter()).map(|(x, b)| (*x - *b).length_squared()).reduce(|| 0.0, f64::max);
-    let drift = t.predicted_move_m + since_prediction.sqrt();
+/// still be closer than the collision distance `distance_ratio l0` now: every slot moved at
+/// most `drift` since the pair list took its distances, so such a pair was closer than
+/// `distance_ratio l0 + 2 drift` then.
+fn least_weight(p: &MpsParams, distance_ratio: f64, drift: f64) -> f64 {
     // Widened by a part in 1e9 against the round-off of distances and weights.
     let reach = (distance_ratio * p.l0 + 2.0 * drift) * (1.0 + 1e-9);
     crate::kernel::weight(reach, p.re)
+}
+
+/// Between levels: the `(r / d_c)^2` of a pair's hosts when the pair list was made
+/// ([`crate::neighbours::PairBlock::near_min`]) above which they cannot be within their
+/// collision distance `d_c` now: `r - 2 drift >= d_c` for every pair if `r / d_c >= 1 + 2 drift
+/// / d_c,min`, the smallest collision distance between any two levels (widened by a part in
+/// 1e9 against round-off).
+fn nearest_bound(p: &MpsParams, distance_ratio: f64, drift: f64) -> f64 {
+    let spacings: Vec<f64> = (0..p.levels as u8).map(|l| p.spacing(l)).collect();
+    let dc_min =
+        spacings.iter().flat_map(|&si| spacings.iter().map(move |&sj| collision_distance(si, sj, distance_ratio))).fold(f64::INFINITY, f64::min);
+    let ratio = (1.0 + 2.0 * drift / dc_min) * (1.0 + 1e-9);
+    ratio * ratio
+}
+
+/// Host distance below which the fictitious particles of hosts of spacings `si` and `sj` come
+/// within `distance_ratio` of the finer spacing of each other along an axis; for one level it
+/// is `distance_ratio * l0`.
+#[inline]
+pub(crate) fn collision_distance(si: f64, sj: f64, distance_ratio: f64) -> f64 {
+    0.5 * (si + sj) - (1.0 - distance_ratio) * si.min(sj)
 }
 
 /// Each fluid slot's velocity change by the collisions, into `du`, from the velocities before
@@ -63,8 +92,19 @@ fn least_weight(p: &MpsParams, distance_ratio: f64, t: &ParticleTable) -> f64 {
 /// slot whose heaviest pair ([`crate::neighbours::PairBlock::w_max`]) is lighter is skipped
 /// without reading its pairs (most slots); the rest take the same test in the same order, so
 /// the result is bitwise the one without it.
-/// Between levels the weights are sums over fictitious particles, and every pair is tested.
-fn velocity_changes(p: &MpsParams, c: crate::scene::Collision, pairs: &PairList, t: &ParticleTable, least: Option<f64>, du: &mut Vec<DVec2>) {
+/// Between levels the weights are sums over fictitious particles; with `nearest`
+/// ([`nearest_bound`]) a slot none of whose pairs was nearer than that when the pair list was
+/// made ([`crate::neighbours::PairBlock::near_min`]) is skipped (most slots), and the rest
+/// test every pair, again bitwise as without it.
+fn velocity_changes(
+    p: &MpsParams,
+    c: crate::scene::Collision,
+    pairs: &PairList,
+    t: &ParticleTable,
+    least: Option<f64>,
+    nearest: Option<f64>,
+    du: &mut Vec<DVec2>,
+) {
     du.resize(t.len(), DVec2::ZERO);
     let (pos, vel, role, level) = (&t.pos, &t.vel, &t.role, &t.level);
     du.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
@@ -76,6 +116,10 @@ fn velocity_changes(p: &MpsParams, c: crate::scene::Collision, pairs: &PairList,
             }
             // No pair of the slot as close as that: nothing to test (one level).
             if least.is_some_and(|least| blk.w_max.get(k).is_some_and(|w| *w < least)) {
+                continue;
+            }
+            // No pair of the slot near enough (between levels).
+            if nearest.is_some_and(|bound| blk.near_min.get(k).is_some_and(|q| *q > bound)) {
                 continue;
             }
             let si = p.spacing(level[i]);
@@ -91,7 +135,7 @@ fn velocity_changes(p: &MpsParams, c: crate::scene::Collision, pairs: &PairList,
                 // Hosts closer than this bring their fictitious particles closer than
                 // `distance_ratio` of the finer spacing (along an axis); for one level it is
                 // `distance_ratio * l0`. Masses go as spacing^2.
-                let dc = 0.5 * (si + sj) - (1.0 - c.distance_ratio) * si.min(sj);
+                let dc = collision_distance(si, sj, c.distance_ratio);
                 let dc2 = dc * dc;
                 if r2 < dc2 && r2 > 0.0 {
                     let approach = (vel[i] - vel[j]).dot(r);
@@ -126,7 +170,7 @@ mod tests {
         let bits = |du: &[DVec2]| du.iter().map(|d| d.to_array().map(f64::to_bits)).collect::<Vec<_>>();
         let (mut all, mut filtered) = (Vec::new(), Vec::new());
         // As the step left it: the filter leaves most pairs out, and the same changes come out.
-        let least = least_weight(&p, c.distance_ratio, &t);
+        let least = least_weight(&p, c.distance_ratio, drift(&t));
         let total: usize = pairs.blocks.iter().map(|b| b.w.len()).sum();
         // The slots' heaviest pairs, which let the filter skip a slot whole, are their pairs'.
         for (i, _) in t.role.iter().enumerate().filter(|(_, r)| !r.is_ghost()) {
@@ -137,8 +181,8 @@ mod tests {
         assert!(skipped > t.role.iter().filter(|r| **r == Role::Fluid).count() / 2, "{skipped} fluid slots skipped whole");
         let kept = pairs.blocks.iter().flat_map(|b| b.w.iter()).filter(|w| **w >= least).count();
         assert!(kept < total / 4, "{kept} of {total} pairs kept");
-        velocity_changes(&p, c, &pairs, &t, None, &mut all);
-        velocity_changes(&p, c, &pairs, &t, Some(least), &mut filtered);
+        velocity_changes(&p, c, &pairs, &t, None, None, &mut all);
+        velocity_changes(&p, c, &pairs, &t, Some(least), None, &mut filtered);
         assert_eq!(bits(&all), bits(&filtered));
         // A fluid slot and a fluid neighbour about one spacing away in the pair list (a weight
         // far below the collision distance's): the slot is moved to 0.3 l0 from it, coming at
@@ -157,10 +201,71 @@ mod tests {
         let away = (t.pos[i] - t.pos[j]).normalize();
         t.pos[i] = t.pos[j] + away * 0.3 * p.l0;
         t.vel[i] = t.vel[j] - away;
-        velocity_changes(&p, c, &pairs, &t, None, &mut all);
-        let least = least_weight(&p, c.distance_ratio, &t);
+        velocity_changes(&p, c, &pairs, &t, None, None, &mut all);
+        let least = least_weight(&p, c.distance_ratio, drift(&t));
         assert!(wij >= least, "the moved slot's pair is kept");
-        velocity_changes(&p, c, &pairs, &t, Some(least), &mut filtered);
+        velocity_changes(&p, c, &pairs, &t, Some(least), None, &mut filtered);
+        assert!(all[i].length() > 0.0, "the moved slot collides");
+        assert_eq!(bits(&all), bits(&filtered));
+    }
+
+    #[test]
+    fn the_distance_prefilter_between_levels_changes_nothing_even_for_a_particle_moved_since_the_pair_list() {
+        // SMALL's block with its right part (x > 6 cm) at twice the spacing.
+        let text =
+            SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, collision: Some((distance_ratio: 0.5, restitution: 0.2)),").replace(
+                "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",
+                "levels: [(spacing_ratio: 2)], fluid: [(min_m: (0.0, 0.0), max_m: (0.06, 0.1)), (min_m: (0.06, 0.0), max_m: (0.1, 0.1), level: 1)]",
+            );
+        let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        let p = sim.params();
+        assert_eq!(p.levels, 2);
+        let c = p.collision.unwrap();
+        let w = sim.world_mut();
+        let pairs = std::mem::take(&mut *w.resource_mut::<PairList>());
+        let mut t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
+        let bits = |du: &[DVec2]| du.iter().map(|d| d.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        let (mut all, mut filtered) = (Vec::new(), Vec::new());
+        // As the step left it: most fluid slots are skipped whole, and the same changes come out.
+        let bound = nearest_bound(&p, c.distance_ratio, drift(&t));
+        let fluid: Vec<usize> = (0..t.len()).filter(|&i| t.role[i] == Role::Fluid).collect();
+        let near = |i: usize| pairs.blocks[i / BLOCK].near_min[i % BLOCK];
+        let skipped = fluid.iter().filter(|&&i| near(i) > bound).count();
+        assert!(skipped > fluid.len() / 2, "{skipped} of {} fluid slots skipped whole", fluid.len());
+        // Each slot's figure is its nearest pair's (host distances at the positions of the
+        // number density, which the slots have left by the correction's move only).
+        for &i in &fluid {
+            let (js, _) = pairs.of(i);
+            let si = p.spacing(t.level[i]);
+            let want = js.iter().map(|&j| {
+                let j = j as usize;
+                let dc = collision_distance(si, p.spacing(t.level[j]), c.distance_ratio);
+                (t.pos[j] - t.pos[i]).length_squared() / (dc * dc)
+            });
+            let want = want.fold(f64::INFINITY, f64::min);
+            assert!((near(i) - want).abs() <= 0.05 * want, "slot {i}: {} against {want}", near(i));
+        }
+        velocity_changes(&p, c, &pairs, &t, None, None, &mut all);
+        velocity_changes(&p, c, &pairs, &t, None, Some(bound), &mut filtered);
+        assert_eq!(bits(&all), bits(&filtered));
+        // A coarse fluid slot and a fine fluid neighbour in its pair list: the slot is moved
+        // to a third of the fine spacing from it, coming at it, as if something had moved it
+        // after the pair list was built.
+        let (i, j) = fluid
+            .iter()
+            .filter(|&&i| t.level[i] == 1)
+            .find_map(|&i| pairs.of(i).0.iter().find(|j| t.role[**j as usize] == Role::Fluid && t.level[**j as usize] == 0).map(|j| (i, *j as usize)))
+            .expect("a coarse slot with a fine neighbour");
+        let away = (t.pos[i] - t.pos[j]).normalize();
+        t.pos[i] = t.pos[j] + away * 0.3 * p.l0;
+        t.vel[i] = t.vel[j] - away;
+        velocity_changes(&p, c, &pairs, &t, None, None, &mut all);
+        let bound = nearest_bound(&p, c.distance_ratio, drift(&t));
+        assert!(near(i) <= bound, "the moved slot is not skipped");
+        velocity_changes(&p, c, &pairs, &t, None, Some(bound), &mut filtered);
         assert!(all[i].length() > 0.0, "the moved slot collides");
         assert_eq!(bits(&all), bits(&filtered));
     }

@@ -27,6 +27,9 @@ pub(super) struct RouteScale {
     pub(super) reach_r: f64,
     /// Cells of level `lj`'s grid to scan on each side.
     pub(super) cells: u32,
+    /// `1 / d_c^2` of the pair's hosts' collision distance (`li` with `lj`), 1/m^2, for
+    /// `PairBlock::near_min`; 0 without the collision model (every slot then infinite).
+    pub(super) inv_dc2: f64,
 }
 
 /// [`RouteScale`] of every `(li, lf, lj)` with `lf <= li` and `lf <= lj`, indexed `[li][lf][lj]`.
@@ -43,7 +46,9 @@ pub(super) fn route_scales(p: &MpsParams, grid: &CellGrid, margin: f64) -> Route
                 let re_f = ratio * s_f;
                 let reach_r = re_f + FictitiousLayout::widest_extent(si, s_f) + FictitiousLayout::widest_extent(sj, s_f);
                 let cells = ((reach_r + margin) / grid.levels[lj].cell).ceil() as u32;
-                out[li][lf][lj] = RouteScale { alpha_i: level_ratio(p, li, lf), alpha_j: level_ratio(p, lj, lf), s_f, re_f, reach_r, cells };
+                let inv_dc2 = p.collision.map_or(0.0, |c| crate::systems::collision::collision_distance(si, sj, c.distance_ratio).powi(-2));
+                let (alpha_i, alpha_j) = (level_ratio(p, li, lf), level_ratio(p, lj, lf));
+                out[li][lf][lj] = RouteScale { alpha_i, alpha_j, s_f, re_f, reach_r, cells, inv_dc2 };
             }
         }
     }
@@ -72,6 +77,9 @@ pub(super) struct BlockFill<'b> {
     pub(super) used: usize,
     /// Whether the hydrostatic terms `h` and `hj` are filled too.
     hydrostatic: bool,
+    /// The current slot's smallest `(r / d_c)^2` among its pairs so far
+    /// (`PairBlock::near_min`).
+    pub(super) slot_near: f64,
 }
 
 impl<'b> BlockFill<'b> {
@@ -80,6 +88,7 @@ impl<'b> BlockFill<'b> {
         blk.first = first;
         blk.offsets.clear();
         blk.offsets.push(0);
+        blk.near_min.clear();
         if hydrostatic {
             // As long as the other arrays (`hj` may have been dropped at the last finish).
             let n = blk.j.len();
@@ -89,7 +98,7 @@ impl<'b> BlockFill<'b> {
             blk.h.clear();
             blk.hj.clear();
         }
-        Self { blk, used: 0, hydrostatic }
+        Self { blk, used: 0, hydrostatic, slot_near: f64::INFINITY }
     }
 
     /// Makes room for `n` entries from `used` on.
@@ -126,6 +135,8 @@ impl<'b> BlockFill<'b> {
     #[inline]
     pub(super) fn end_slot(&mut self) {
         self.blk.offsets.push(self.used as u32);
+        self.blk.near_min.push(self.slot_near);
+        self.slot_near = f64::INFINITY;
     }
 
     /// Cuts the arrays to the entries filled; `keep_hj`: whether `hj` is kept (the symmetric
@@ -195,7 +206,7 @@ impl Scan<'_> {
                 }
             }
         }
-        let RouteScale { re_f, cells, .. } = self.scales[li][li][li];
+        let RouteScale { re_f, cells, inv_dc2, .. } = self.scales[li][li][li];
         let re2 = re_f * re_f;
         let xi = pos[i];
         // Summed in locals (the caller's gain is zero on entry: the same bits).
@@ -208,11 +219,13 @@ impl Scan<'_> {
         let blk = &mut *out.blk;
         let (js, ws, gs) = (&mut blk.j[start..start + m], &mut blk.w[start..start + m], &mut blk.g[start..start + m]);
         let mut kept = 0;
+        let mut d2 = f64::INFINITY;
         for e in 0..m {
             let (j, r2) = (js[e] as usize, ws[e]);
             let r = pos[j] - xi;
             let (w, g) = standard_term(r, r2, re_f);
             let within = w > 0.0;
+            d2 = if within && r2 < d2 { r2 } else { d2 };
             if GAIN && within && !role[j].is_ghost() {
                 b += outer(r, g);
             }
@@ -222,6 +235,8 @@ impl Scan<'_> {
             kept += within as usize;
         }
         out.used += kept;
+        // Every pair here is on the slot's own level: one collision distance.
+        out.slot_near = out.slot_near.min(d2 * inv_dc2);
         if GAIN {
             *gain += b;
         }
@@ -295,7 +310,7 @@ impl Scan<'_> {
         let alpha_i = self.scales[li][lf][lf].alpha_i;
         let layout_i = self.layout[i];
         for lj in lf..p.levels {
-            let RouteScale { alpha_j, s_f, re_f, reach_r, cells, .. } = self.scales[li][lf][lj];
+            let RouteScale { alpha_j, s_f, re_f, reach_r, cells, inv_dc2, .. } = self.scales[li][lf][lj];
             // No candidate of that level anywhere near (four look-ups).
             if !self.grid.any_in_block(lj, self.binned[i], cells) {
                 continue;
@@ -314,6 +329,7 @@ impl Scan<'_> {
                     let r = pos[j] - xi;
                     let (w, g) = standard_term(r, r2, re_f);
                     if w > 0.0 {
+                        out.slot_near = out.slot_near.min(r2 * inv_dc2);
                         sum += w;
                         if let Some(b) = gain.as_deref_mut()
                             && !self.role[j].is_ghost()
@@ -331,11 +347,13 @@ impl Scan<'_> {
                 continue;
             }
             self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
-                if j == i || (pos[j] - xi).length_squared() >= reach_r * reach_r {
+                let r2 = (pos[j] - xi).length_squared();
+                if j == i || r2 >= reach_r * reach_r {
                     return;
                 }
                 let t = pair_term(xi, (layout_i, alpha_i), pos[j], (self.layout[j], alpha_j), s_f, re_f, self.ghat, gain.is_some());
                 if t.w > 0.0 {
+                    out.slot_near = out.slot_near.min(r2 * inv_dc2);
                     sum += t.w;
                     if let Some(b) = gain.as_deref_mut()
                         && !self.role[j].is_ghost()
@@ -425,7 +443,15 @@ pub fn number_density_mr(
         for k in 0..scale_out.len() {
             let i = b * BLOCK + k;
             let l = level[i];
-            (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() { (l, 1.0, l) } else { scan.decide(i) };
+            // The finest level is never split (what `decide` gives it, without its set-up:
+            // most slots are fine ones).
+            (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() {
+                (l, 1.0, l)
+            } else if l == 0 {
+                (0, 0.0, 0)
+            } else {
+                scan.decide(i)
+            };
             own_out[k] = role[i].is_ghost() || (weight_out[k], scale_out[k], base_out[k]) == (0.0, l, l);
         }
     });
