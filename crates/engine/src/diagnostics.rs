@@ -152,18 +152,17 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
         };
         (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3), bad)
     };
-    // The quick tests of one slot, each without a branch (`&`; written out again in the walk
-    // below, where this closure measured slower): in a run that goes well every fluid slot
-    // passes them, and its chunk needs no exact test. Near a body (in its bounding box) or
-    // below the slope's face by more than the tolerance the exact test decides (without those
-    // two, every fluid slot of the landslide took the exact test: 7-9 % of its step).
-    let clear = |i: usize| {
-        let (x, u, p, n) = (table.pos[i], table.vel[i], table.p[i], table.n[i]);
+    // The quick tests of one slot (position, velocity squared, pressure, number density), each
+    // without a branch (`&`): in a run that goes well every fluid slot passes them, and its
+    // chunk needs no exact test. Near a body (in its bounding box) or below the slope's face by
+    // more than the tolerance the exact test decides (without those two, every fluid slot of
+    // the landslide took the exact test: 7-9 % of its step).
+    let quick = |x: glam::DVec2, u2: f64, p: f64, n: f64| {
         x.is_finite()
-            & u.is_finite()
+            & u2.is_finite()
             & p.is_finite()
             & domain.contains(x)
-            & (u.length_squared() <= c2)
+            & (u2 <= c2)
             & (n <= crushed)
             & clear_of_boxes(&boxes, x)
             & domain.clear_of_walls(x)
@@ -194,11 +193,11 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
                 // exact test below reports it), and they leave the loop without a branch.
                 let (more, less) = (|a: f64, v: f64| if fluid && v > a { v } else { a }, |a: f64, v: f64| if fluid && v < a { v } else { a });
                 (speed2, n_min, n_max, p_max) = (more(speed2, u2), less(n_min, r), more(n_max, r), more(p_max, p));
-                let plain = x.is_finite() & u.is_finite() & p.is_finite() & domain.contains(x) & (u2 <= c2) & (n <= crushed);
-                suspect |= fluid & !(plain & clear_of_boxes(&boxes, x) & domain.clear_of_walls(x));
+                suspect |= fluid & !quick(x, u2, p, n);
             }
             // The exact test only where the quick ones did not pass.
-            let bad = if suspect { slots.into_iter().find(|&i| table.role[i] == Role::Fluid && !clear(i) && bad_at(i)) } else { None };
+            let passes = |i: usize| quick(table.pos[i], table.vel[i].length_squared(), table.p[i], table.n[i]);
+            let bad = if suspect { slots.into_iter().find(|&i| table.role[i] == Role::Fluid && !passes(i) && bad_at(i)) } else { None };
             (speed2, n_min, n_max, p_max, bad)
         })
         .reduce(|| none, join);
@@ -306,22 +305,29 @@ mod tests {
         assert!(b.what.contains("exceeds the sound speed"), "{b}");
     }
 
+    /// Runs `text` for one step, puts a fluid particle at `at` and returns the stop of the next
+    /// step, after checking that it names that particle's position at step 2.
+    fn stop_with_a_fluid_particle_at(text: &str, at: glam::DVec2) -> super::Blowup {
+        let scene = Scene::from_ron(text).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        sim.step().unwrap();
+        let w = sim.world_mut();
+        let mut q = w.query::<(bevy_ecs::entity::Entity, &Role, &mut crate::components::Position)>();
+        let (e, _, mut x) = q.iter_mut(w).find(|(_, r, _)| **r == Role::Fluid).unwrap();
+        x.0 = at;
+        let id = e.index_u32();
+        let b = sim.step().unwrap_err();
+        assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
+        b
+    }
+
     #[test]
     fn a_fluid_particle_inside_a_body_stops_the_run_naming_the_body() {
         let text = SMALL.replace(
             "probes: [",
             r#"bodies: [(name: "block", vertices_m: [(0.14, 0.0), (0.18, 0.0), (0.18, 0.04), (0.14, 0.04)], motion: Fixed)], probes: ["#,
         );
-        let scene = Scene::from_ron(&text).unwrap();
-        let mut sim = Simulation::new(&scene, 1).unwrap();
-        sim.step().unwrap();
-        let w = sim.world_mut();
-        let mut q = w.query::<(bevy_ecs::entity::Entity, &Role, &mut crate::components::Position)>();
-        let (e, _, mut x) = q.iter_mut(w).find(|(_, r, _)| **r == Role::Fluid).unwrap();
-        x.0 = glam::DVec2::new(0.16, 0.02);
-        let id = e.index_u32();
-        let b = sim.step().unwrap_err();
-        assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
+        let b = stop_with_a_fluid_particle_at(&text, glam::DVec2::new(0.16, 0.02));
         assert!(b.to_string().contains("inside the body \"block\""), "{b}");
     }
 
@@ -332,16 +338,7 @@ mod tests {
         // (the tolerance is one), inside the slope's solid.
         let text = SMALL
             .replace("tank: (width_m: 0.2, height_m: 0.2)", "tank: (width_m: 0.2, height_m: 0.2, slope: Some((toe_x_m: 0.145, angle_deg: 45.0)))");
-        let scene = Scene::from_ron(&text).unwrap();
-        let mut sim = Simulation::new(&scene, 1).unwrap();
-        sim.step().unwrap();
-        let w = sim.world_mut();
-        let mut q = w.query::<(bevy_ecs::entity::Entity, &Role, &mut crate::components::Position)>();
-        let (e, _, mut x) = q.iter_mut(w).find(|(_, r, _)| **r == Role::Fluid).unwrap();
-        x.0 = glam::DVec2::new(0.18, 0.035 - 0.02 * 2f64.sqrt());
-        let id = e.index_u32();
-        let b = sim.step().unwrap_err();
-        assert_eq!((b.step, b.particle, b.field), (2, id, "position"));
+        let b = stop_with_a_fluid_particle_at(&text, glam::DVec2::new(0.18, 0.035 - 0.02 * 2f64.sqrt()));
         assert!(b.to_string().contains("through the slope"), "{b}");
     }
 }

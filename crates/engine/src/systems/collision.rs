@@ -155,19 +155,33 @@ mod tests {
     use crate::Simulation;
     use crate::scene::{Scene, tests_support::SMALL};
 
-    #[test]
-    fn the_weight_prefilter_changes_nothing_even_for_a_particle_moved_since_the_pair_list() {
-        let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, collision: Some((distance_ratio: 0.5, restitution: 0.2)),");
-        let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
+    /// `text` with the collision model on.
+    fn with_collisions(text: &str) -> String {
+        text.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, collision: Some((distance_ratio: 0.5, restitution: 0.2)),")
+    }
+
+    /// The parameters, collision model, pair list and table of the scene `text` after five
+    /// steps, taken out of the world.
+    fn after_five_steps(text: &str) -> (MpsParams, crate::scene::Collision, PairList, ParticleTable) {
+        let mut sim = Simulation::new(&Scene::from_ron(text).unwrap(), 1).unwrap();
         for _ in 0..5 {
             sim.step().unwrap();
         }
         let p = sim.params();
-        let c = p.collision.unwrap();
         let w = sim.world_mut();
         let pairs = std::mem::take(&mut *w.resource_mut::<PairList>());
-        let mut t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
-        let bits = |du: &[DVec2]| du.iter().map(|d| d.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        let t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
+        (p, p.collision.unwrap(), pairs, t)
+    }
+
+    /// The bits of every velocity change, to compare two results exactly.
+    fn bits(du: &[DVec2]) -> Vec<[u64; 2]> {
+        du.iter().map(|d| d.to_array().map(f64::to_bits)).collect()
+    }
+
+    #[test]
+    fn the_weight_prefilter_changes_nothing_even_for_a_particle_moved_since_the_pair_list() {
+        let (p, c, pairs, mut t) = after_five_steps(&with_collisions(SMALL));
         let (mut all, mut filtered) = (Vec::new(), Vec::new());
         // As the step left it: the filter leaves most pairs out, and the same changes come out.
         let least = least_weight(&p, c.distance_ratio, drift(&t));
@@ -212,22 +226,12 @@ mod tests {
     #[test]
     fn the_distance_prefilter_between_levels_changes_nothing_even_for_a_particle_moved_since_the_pair_list() {
         // SMALL's block with its right part (x > 6 cm) at twice the spacing.
-        let text =
-            SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, collision: Some((distance_ratio: 0.5, restitution: 0.2)),").replace(
-                "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",
-                "levels: [(spacing_ratio: 2)], fluid: [(min_m: (0.0, 0.0), max_m: (0.06, 0.1)), (min_m: (0.06, 0.0), max_m: (0.1, 0.1), level: 1)]",
-            );
-        let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
-        for _ in 0..5 {
-            sim.step().unwrap();
-        }
-        let p = sim.params();
+        let text = with_collisions(SMALL).replace(
+            "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",
+            "levels: [(spacing_ratio: 2)], fluid: [(min_m: (0.0, 0.0), max_m: (0.06, 0.1)), (min_m: (0.06, 0.0), max_m: (0.1, 0.1), level: 1)]",
+        );
+        let (p, c, pairs, mut t) = after_five_steps(&text);
         assert_eq!(p.levels, 2);
-        let c = p.collision.unwrap();
-        let w = sim.world_mut();
-        let pairs = std::mem::take(&mut *w.resource_mut::<PairList>());
-        let mut t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
-        let bits = |du: &[DVec2]| du.iter().map(|d| d.to_array().map(f64::to_bits)).collect::<Vec<_>>();
         let (mut all, mut filtered) = (Vec::new(), Vec::new());
         // As the step left it: most fluid slots are skipped whole, and the same changes come out.
         let bound = nearest_bound(&p, c.distance_ratio, drift(&t));
