@@ -101,31 +101,59 @@ impl CellGrid {
     pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2], keys: &mut Vec<u32>, coords: &mut Vec<(u32, u32)>) {
         use rayon::prelude::*;
         let n = self.levels.len();
-        // In runs of `BINNING_RUN` slots in parallel (a small scene is one run, on one thread):
-        // each run's lattice cells and its lowest and highest per level, extremes that are
-        // exact in any order.
-        type Boxes = Vec<((u32, u32), (u32, u32))>;
-        let empty = || -> Boxes { vec![((u32::MAX, u32::MAX), (0, 0)); n] };
         coords.resize(pos.len(), (0, 0));
         let levels = &self.levels;
-        let boxes = coords
-            .par_chunks_mut(BINNING_RUN)
-            .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
-            .map(|(out, (ls, ps))| {
-                let mut b = empty();
-                for (c, (l, p)) in out.iter_mut().zip(ls.iter().zip(ps)) {
-                    let l = *l as usize;
-                    let (cx, cy) = levels[l].lattice_coords(*p);
-                    *c = (cx, cy);
-                    let (lo, hi) = &mut b[l];
-                    *lo = (lo.0.min(cx), lo.1.min(cy));
-                    *hi = (hi.0.max(cx), hi.1.max(cy));
+        // The lattice cells, then each level's lowest and highest cells in passes of their own:
+        // extremes kept per level in the cell pass were a chain through memory from one slot
+        // to the next (the level is known only per slot), which cost as much as the divisions
+        // (the whole fit 160 -> 72 us on the paper dam break, one thread).
+        // In runs of `BINNING_RUN` slots in parallel (a small scene is one run, on one thread);
+        // the extremes are exact in any order.
+        let lattice_cells = |out: &mut [(u32, u32)], ls: &[u8], ps: &[DVec2]| {
+            if let [g] = levels.as_slice() {
+                for (c, p) in out.iter_mut().zip(ps) {
+                    *c = g.lattice_coords(*p);
                 }
-                b
-            })
-            .reduce(empty, |a, b| {
-                a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
-            });
+            } else {
+                for (c, (l, p)) in out.iter_mut().zip(ls.iter().zip(ps)) {
+                    *c = levels[*l as usize].lattice_coords(*p);
+                }
+            }
+        };
+        type Boxes = Vec<((u32, u32), (u32, u32))>;
+        let empty = || -> Boxes { vec![((u32::MAX, u32::MAX), (0, 0)); n] };
+        let extremes = |cs: &[(u32, u32)], ls: &[u8]| -> Boxes {
+            (0..n)
+                .map(|l| {
+                    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+                    let mut take = |(x, y): (u32, u32)| {
+                        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+                    };
+                    if n == 1 {
+                        cs.iter().for_each(|c| take(*c));
+                    } else {
+                        cs.iter().zip(ls).filter(|(_, k)| **k as usize == l).for_each(|(c, _)| take(*c));
+                    }
+                    ((x0, y0), (x1, y1))
+                })
+                .collect()
+        };
+        let merge = |a: Boxes, b: Boxes| -> Boxes {
+            a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
+        };
+        let boxes = if pos.len() <= BINNING_RUN {
+            lattice_cells(coords, level, pos);
+            extremes(coords, level)
+        } else {
+            coords
+                .par_chunks_mut(BINNING_RUN)
+                .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
+                .map(|(out, (ls, ps))| {
+                    lattice_cells(out, ls, ps);
+                    extremes(out, ls)
+                })
+                .reduce(empty, merge)
+        };
         let (lo, hi): (Vec<_>, Vec<_>) = boxes.into_iter().unzip();
         let mut first = 0;
         for (l, g) in self.levels.iter_mut().enumerate() {
@@ -141,9 +169,23 @@ impl CellGrid {
         self.cell_start.resize(first as usize + 1, 0);
         keys.resize(pos.len(), 0);
         let levels = &self.levels;
-        keys.par_iter_mut().zip(level.par_iter().zip(coords.par_iter())).with_min_len(BINNING_RUN).for_each(|(k, (l, &(cx, cy)))| {
-            *k = levels[*l as usize].global_cell(cx, cy);
-        });
+        let global_cells = |ks: &mut [u32], ls: &[u8], cs: &[(u32, u32)]| {
+            if let [g] = levels.as_slice() {
+                for (k, &(cx, cy)) in ks.iter_mut().zip(cs) {
+                    *k = g.global_cell(cx, cy);
+                }
+            } else {
+                for (k, (l, &(cx, cy))) in ks.iter_mut().zip(ls.iter().zip(cs)) {
+                    *k = levels[*l as usize].global_cell(cx, cy);
+                }
+            }
+        };
+        if pos.len() <= BINNING_RUN {
+            global_cells(keys, level, coords);
+        } else {
+            let runs = keys.par_chunks_mut(BINNING_RUN).zip(level.par_chunks(BINNING_RUN).zip(coords.par_chunks(BINNING_RUN)));
+            runs.for_each(|(ks, (ls, cs))| global_cells(ks, ls, cs));
+        }
     }
 
     /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).

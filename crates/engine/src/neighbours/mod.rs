@@ -182,12 +182,20 @@ pub fn bin_particles(
     t.cell.resize(n, 0);
     t.slot_of_query.clone_from(&s.order);
     if n <= BINNING_RUN {
-        // One task: each entry straight to its slot.
-        for (q, &slot) in s.order.iter().enumerate() {
-            let slot = slot as usize;
-            (t.entity[slot], t.role[slot], t.level[slot], t.pos[slot], t.vel[slot], t.cell[slot]) =
-                (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);
+        // One task: each entry straight to its slot, one array at a time (the six scattered
+        // stores of an entry together queued behind each other: 113 -> 81 us a binning of the
+        // paper dam break, one thread).
+        fn scatter<T: Copy>(to: &mut [T], from: &[T], order: &[u32]) {
+            for (v, &slot) in from.iter().zip(order) {
+                to[slot as usize] = *v;
+            }
         }
+        scatter(&mut t.entity, &s.entity, &s.order);
+        scatter(&mut t.role, &s.role, &s.order);
+        scatter(&mut t.level, &s.level, &s.order);
+        scatter(&mut t.pos, &s.pos, &s.order);
+        scatter(&mut t.vel, &s.vel, &s.order);
+        scatter(&mut t.cell, &s.key, &s.order);
     } else {
         // Each slot gathers its entry, in parallel: `entry_of` inverts `order` (a scatter of
         // one array) first.
