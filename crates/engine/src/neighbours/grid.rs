@@ -375,3 +375,59 @@ impl CellGrid {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points of three levels spread over a box, in a deterministic scatter.
+    fn scatter(n: usize) -> (Vec<u8>, Vec<DVec2>) {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| {
+                let l = (next() * 3.0) as u8;
+                // Each level in its own part of the box, so that the windows differ.
+                let x = 0.1 + 0.3 * next() + 0.2 * l as f64;
+                (l, DVec2::new(x, 0.05 + 0.4 * next()))
+            })
+            .unzip()
+    }
+
+    #[test]
+    fn the_fit_gives_each_level_the_window_of_its_own_cells_on_both_paths() {
+        // Below and above `BINNING_RUN` (the serial and the parallel passes): every level's
+        // window is exactly the box of its slots' lattice cells, and every key is the slot's
+        // cell in that window.
+        let domain = Domain {
+            min: DVec2::ZERO,
+            max: DVec2::new(1.0, 0.5),
+            slope: None,
+            slope_sin_cos: None,
+            inner_width: 1.0,
+            wall_height: 0.5,
+            wall_tolerance: 0.01,
+        };
+        for n in [5_000, BINNING_RUN + 12_345] {
+            let (level, pos) = scatter(n);
+            let mut grid = CellGrid::for_domain(&domain, &[0.004, 0.008, 0.016]);
+            let (mut keys, mut coords) = (Vec::new(), Vec::new());
+            grid.fit(&level, &pos, &mut keys, &mut coords);
+            for l in 0..3 {
+                let g = grid.levels[l];
+                let cells: Vec<(u32, u32)> = pos.iter().zip(&level).filter(|(_, k)| **k as usize == l).map(|(p, _)| g.lattice_coords(*p)).collect();
+                let lo = cells.iter().fold((u32::MAX, u32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+                let hi = cells.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+                assert_eq!((g.offset, g.nx, g.ny), (lo, hi.0 - lo.0 + 1, hi.1 - lo.1 + 1), "level {l}, {n} slots");
+            }
+            for ((k, p), l) in keys.iter().zip(&pos).zip(&level) {
+                assert_eq!(*k, grid.index_in(*l as usize, *p));
+            }
+        }
+    }
+}
