@@ -141,19 +141,14 @@ impl CellGrid {
         let merge = |a: Boxes, b: Boxes| -> Boxes {
             a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
         };
-        let boxes = if pos.len() <= BINNING_RUN {
-            lattice_cells(coords, level, pos);
-            extremes(coords, level)
-        } else {
-            coords
-                .par_chunks_mut(BINNING_RUN)
-                .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
-                .map(|(out, (ls, ps))| {
-                    lattice_cells(out, ls, ps);
-                    extremes(out, ls)
-                })
-                .reduce(empty, merge)
-        };
+        let boxes = coords
+            .par_chunks_mut(BINNING_RUN)
+            .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
+            .map(|(out, (ls, ps))| {
+                lattice_cells(out, ls, ps);
+                extremes(out, ls)
+            })
+            .reduce(empty, merge);
         let (lo, hi): (Vec<_>, Vec<_>) = boxes.into_iter().unzip();
         let mut first = 0;
         for (l, g) in self.levels.iter_mut().enumerate() {
@@ -180,12 +175,8 @@ impl CellGrid {
                 }
             }
         };
-        if pos.len() <= BINNING_RUN {
-            global_cells(keys, level, coords);
-        } else {
-            let runs = keys.par_chunks_mut(BINNING_RUN).zip(level.par_chunks(BINNING_RUN).zip(coords.par_chunks(BINNING_RUN)));
-            runs.for_each(|(ks, (ls, cs))| global_cells(ks, ls, cs));
-        }
+        let runs = keys.par_chunks_mut(BINNING_RUN).zip(level.par_chunks(BINNING_RUN).zip(coords.par_chunks(BINNING_RUN)));
+        runs.for_each(|(ks, (ls, cs))| global_cells(ks, ls, cs));
     }
 
     /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).
@@ -401,9 +392,9 @@ mod tests {
 
     #[test]
     fn the_fit_gives_each_level_the_window_of_its_own_cells_on_both_paths() {
-        // Below and above `BINNING_RUN` (the serial and the parallel passes): every level's
-        // window is exactly the box of its slots' lattice cells, and every key is the slot's
-        // cell in that window.
+        // Below and above `BINNING_RUN` (one run, and runs in parallel with their extremes
+        // merged): every level's window is exactly the box of its slots' lattice cells, and
+        // every key is the slot's cell in that window.
         let domain = Domain {
             min: DVec2::ZERO,
             max: DVec2::new(1.0, 0.5),
