@@ -217,6 +217,9 @@ pub fn bin_particles(
             (*e, *r, *l, *x, *u, *c) = (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);
         });
     }
+    // The entities in query order go to the table as they are; the scratch keeps the table's
+    // old array to fill at the next binning.
+    std::mem::swap(&mut t.entity_of_query, &mut s.entity);
     t.binned_at.clone_from(&t.pos);
     t.predicted_move_m = 0.0;
     if grid.levels.len() > 1 {
@@ -271,6 +274,9 @@ mod tests {
             t.pos[slot].x += 0.5 * re;
             t.slot_of_query.iter().map(|&s| t.entity[s as usize]).collect()
         };
+        // The query-order entities kept by the binning are the same list (what the write-back
+        // compares the query with instead of looking each row's slot up).
+        assert_eq!(w.resource::<ParticleTable>().entity_of_query, entity_of_query);
         w.run_system_once(guard_skin).unwrap();
         assert_eq!(w.resource::<CellGrid>().builds, builds + 1);
         let grid = w.resource::<CellGrid>();
@@ -284,5 +290,6 @@ mod tests {
         for (q, e) in entity_of_query.iter().enumerate() {
             assert_eq!(t.entity[t.slot_of_query[q] as usize], *e);
         }
+        assert_eq!(t.entity_of_query, entity_of_query);
     }
 }

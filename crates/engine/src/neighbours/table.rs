@@ -74,6 +74,10 @@ pub struct ParticleTable {
     pub predicted_move_m: f64,
     /// Slot of the k-th particle in component-query order (to write results back).
     pub slot_of_query: Vec<u32>,
+    /// The k-th particle of the component query at binning: `entity[slot_of_query[k]]`, in
+    /// query order, so that a system writing back checks that the query still walks the same
+    /// particles with one sequential comparison instead of a look-up per row.
+    pub entity_of_query: Vec<Entity>,
 }
 
 impl ParticleTable {

@@ -23,9 +23,12 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 }
 
 /// Writes the table back into the components (positions, velocities, pressure, number density,
-/// free-surface flag), table by table of the ECS storage, each table's rows in parallel: the
-/// `k`-th particle of the query is the one binned into slot `slot_of_query[k]` (the same
-/// order [`crate::neighbours::bin_particles`] read them in).
+/// free-surface flag), table by table of the ECS storage: the `k`-th particle of the query is
+/// the one binned into slot `slot_of_query[k]` (the same order
+/// [`crate::neighbours::bin_particles`] read them in). Each table of the storage first checks
+/// that its particles are the ones binned there (against `entity_of_query`), then gathers one column at a time: the five columns
+/// gathered together queued their scattered loads behind each other (a run of the paper dam
+/// break on one thread: 227 us a step that way).
 pub fn write_back(
     table: Res<ParticleTable>,
     mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
@@ -33,10 +36,11 @@ pub fn write_back(
 ) {
     let start = std::time::Instant::now();
     let t = &*table;
-    // What slot `s` gives its particle's components.
-    let values = |s: usize| (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
     let mut first = 0;
     let mut in_order = true;
+    // A run of rows per task: the whole table split between the threads, not below 4,096 rows
+    // (the dam break's 14,738 in two on two threads).
+    let run = |rows: usize| rows.div_ceil(rayon::current_num_threads()).max(4096);
     // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
     // setting five ticks per particle cost about as much as the copy itself.
     for (entities, mut x, mut u, mut p, mut n, mut fs) in particles.contiguous_iter_mut().expect("particle components are stored in tables") {
@@ -46,43 +50,103 @@ pub fn write_back(
             break;
         };
         first += rows;
-        let columns = (
-            entities.par_iter(),
-            slots.par_iter(),
-            x.bypass_change_detection().par_iter_mut(),
-            u.bypass_change_detection().par_iter_mut(),
-            p.bypass_change_detection().par_iter_mut(),
-            n.bypass_change_detection().par_iter_mut(),
-            fs.bypass_change_detection().par_iter_mut(),
-        );
-        // Each row is written only if it is the particle binned there (else the particle set
-        // changed within the step). A fold, not `all`: `all` checks a shared flag per row.
-        in_order &= columns
-            .into_par_iter()
-            .with_min_len(1024)
-            .fold(
-                || true,
-                |ok, (e, &s, x, u, p, n, fs)| {
-                    let s = s as usize;
-                    if t.entity[s] != *e {
-                        return false;
-                    }
-                    (x.0, u.0, p.0, n.0, fs.0) = values(s);
-                    ok
-                },
-            )
-            .reduce(|| true, |a, b| a && b);
+        let r = run(rows);
+        // Every row's particle is the one binned there (else the particle set changed within
+        // the step and nothing is written here).
+        in_order = t.entity_of_query.get(first - rows..first) == Some(entities);
         if !in_order {
             break;
         }
+        let columns = (
+            slots.par_chunks(r),
+            x.bypass_change_detection().par_chunks_mut(r),
+            u.bypass_change_detection().par_chunks_mut(r),
+            p.bypass_change_detection().par_chunks_mut(r),
+            n.bypass_change_detection().par_chunks_mut(r),
+            fs.bypass_change_detection().par_chunks_mut(r),
+        );
+        columns.into_par_iter().for_each(|(s, x, u, p, n, fs)| {
+            gather(x, s, &t.pos, |x, v| x.0 = v);
+            gather(u, s, &t.vel, |u, v| u.0 = v);
+            gather(p, s, &t.p, |p, v| p.0 = v);
+            gather(n, s, &t.n, |n, v| n.0 = v);
+            gather(fs, s, &t.free_surface, |fs, v| fs.0 = v);
+        });
     }
     if !in_order || first != t.len() {
         // Only if something changed the particle set within the step: slower but correct.
         for s in 0..t.len() {
             if let Ok((_, mut x, mut u, mut p, mut n, mut fs)) = particles.get_mut(t.entity[s]) {
-                (x.0, u.0, p.0, n.0, fs.0) = values(s);
+                (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
             }
         }
     }
     ecs.copy_out_s += start.elapsed().as_secs_f64();
+}
+
+/// `set(to[k], from[slots[k]])` for every row `k`: one column gathered from the table.
+fn gather<T, V: Copy>(to: &mut [T], slots: &[u32], from: &[V], set: impl Fn(&mut T, V)) {
+    for (to, &s) in to.iter_mut().zip(slots) {
+        set(to, from[s as usize]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Simulation;
+    use crate::scene::{Scene, tests_support::SMALL};
+    use bevy_ecs::system::RunSystemOnce;
+    use glam::DVec2;
+
+    /// Every particle gets its own slot's values, whether the query still walks the particles
+    /// binned (the gathers) or the particle set changed since: one despawned (the query is
+    /// shorter), or one despawned and another spawned in its table (as long as before, its
+    /// rows in another order). Each slot's values are distinct, so that a row written from
+    /// another slot shows.
+    #[test]
+    fn write_back_gives_each_particle_its_own_slot_whatever_changed_the_particle_set() {
+        for (despawn, respawn) in [(false, false), (true, false), (true, true)] {
+            let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 2).unwrap();
+            let w = sim.world_mut();
+            w.run_system_once(crate::neighbours::bin_particles).unwrap();
+            {
+                let mut t = w.resource_mut::<ParticleTable>();
+                for s in 0..t.len() {
+                    let v = s as f64;
+                    (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]) =
+                        (DVec2::new(v, -v), DVec2::new(2.0 * v, 1.0), 3.0 * v, 4.0 * v, s % 3 == 0);
+                }
+            }
+            let (gone, new) = if despawn {
+                let e = w.resource::<ParticleTable>().entity_of_query[5];
+                let role = *w.get::<Role>(e).unwrap();
+                w.despawn(e);
+                let new = respawn.then(|| w.spawn(crate::components::ParticleBundle::at_rest(DVec2::new(-1.0, -1.0), role)).id());
+                (Some(e), new)
+            } else {
+                (None, None)
+            };
+            let rows = w.query::<&Position>().iter(w).count();
+            assert_eq!(rows, w.resource::<ParticleTable>().len() + respawn as usize - despawn as usize);
+            w.run_system_once(write_back).unwrap();
+            let t = w.resource::<ParticleTable>();
+            for s in 0..t.len() {
+                let Ok(e) = w.get_entity(t.entity[s]) else {
+                    assert_eq!(Some(t.entity[s]), gone);
+                    continue;
+                };
+                let v = s as f64;
+                assert_eq!(e.get::<Position>().unwrap().0, DVec2::new(v, -v), "slot {s}");
+                assert_eq!(e.get::<Velocity>().unwrap().0, DVec2::new(2.0 * v, 1.0));
+                assert_eq!(e.get::<Pressure>().unwrap().0, 3.0 * v);
+                assert_eq!(e.get::<NumberDensity>().unwrap().0, 4.0 * v);
+                assert_eq!(e.get::<FreeSurface>().unwrap().0, s % 3 == 0);
+            }
+            // A particle spawned after the binning has no slot: it keeps what it was spawned with.
+            if let Some(new) = new {
+                assert_eq!(w.get::<Position>(new).unwrap().0, DVec2::new(-1.0, -1.0));
+            }
+        }
+    }
 }
