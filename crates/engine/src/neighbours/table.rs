@@ -95,21 +95,23 @@ impl ParticleTable {
 /// Walks the items of a particle query in the order [`bin_particles`] read it, calling
 /// `f(slot, item)` for each, without looking any particle up: the `k`-th item is the particle
 /// binned into slot `slot_of_query[k]`. Stops and returns false at the first item whose
-/// entity is not the one binned there (the particle set changed within the step); the caller
-/// then looks its particles up.
+/// entity is not the one the binning read there (`entity_of_query[k]`: the particle set changed
+/// within the step); the caller then looks its particles up.
 pub fn walk_in_binning_order<T>(
     slot_of_query: &[u32],
-    entity: &[Entity],
+    entity_of_query: &[Entity],
     items: impl Iterator<Item = (Entity, T)>,
     mut f: impl FnMut(usize, T),
 ) -> bool {
     // Internal iteration (`for_each`): a query's `fold` walks its tables directly, about
     // twice as fast as calling `next` per item. After a mismatch the rest is only skipped.
+    // The entity is checked against the query-order list (read in order) rather than the
+    // slot's (a scattered load per item).
     let mut ok = true;
     items.enumerate().for_each(|(q, (e, item))| {
         if ok {
-            match slot_of_query.get(q) {
-                Some(&slot) if entity[slot as usize] == e => f(slot as usize, item),
+            match (slot_of_query.get(q), entity_of_query.get(q)) {
+                (Some(&slot), Some(&binned)) if binned == e => f(slot as usize, item),
                 _ => ok = false,
             }
         }

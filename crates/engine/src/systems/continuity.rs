@@ -42,7 +42,7 @@ pub fn gather_density(particles: Query<(Entity, &Density)>, mut table: ResMut<Pa
     let n = t.len();
     t.rho.resize(n, 0.0);
     let mut rho = std::mem::take(&mut t.rho);
-    if !walk_in_binning_order(&t.slot_of_query, &t.entity, particles.iter().map(|(e, d)| (e, d.0)), |s, d| rho[s] = d) {
+    if !walk_in_binning_order(&t.slot_of_query, &t.entity_of_query, particles.iter().map(|(e, d)| (e, d.0)), |s, d| rho[s] = d) {
         for (r, e) in rho.iter_mut().zip(&t.entity) {
             *r = particles.get(*e).map_or(0.0, |(_, d)| d.0);
         }
@@ -52,7 +52,9 @@ pub fn gather_density(particles: Query<(Entity, &Density)>, mut table: ResMut<Pa
 
 /// Stage 7, after the write-back: the advanced densities back into the components.
 pub fn write_back_density(table: Res<ParticleTable>, mut particles: Query<(Entity, &mut Density)>) {
-    if !walk_in_binning_order(&table.slot_of_query, &table.entity, particles.iter_mut(), |s, mut d| d.bypass_change_detection().0 = table.rho[s]) {
+    if !walk_in_binning_order(&table.slot_of_query, &table.entity_of_query, particles.iter_mut(), |s, mut d| {
+        d.bypass_change_detection().0 = table.rho[s]
+    }) {
         for s in 0..table.len() {
             if let Ok((_, mut d)) = particles.get_mut(table.entity[s]) {
                 d.0 = table.rho[s];

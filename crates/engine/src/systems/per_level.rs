@@ -25,7 +25,7 @@ use glam::DMat2;
 pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
-    let (slot_of_query, entity) = (&t.slot_of_query, &t.entity);
+    let (slot_of_query, entity) = (&t.slot_of_query, &t.entity_of_query);
     let (active, n_out, p_out, fs_out) = (&t.active, &mut t.n, &mut t.p, &mut t.free_surface);
     let (grad_out, corr_out) = (&mut t.grad_p, &mut t.gradient_correction);
     let mut restore = |s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
@@ -58,7 +58,7 @@ pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: R
             held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
         }
     };
-    if !walk_in_binning_order(&t.slot_of_query, &t.entity, particles.iter_mut(), store) {
+    if !walk_in_binning_order(&t.slot_of_query, &t.entity_of_query, particles.iter_mut(), store) {
         for (s, e) in t.entity.iter().enumerate().filter(|(s, _)| t.level[*s] > 0 && t.active[*s]) {
             let (_, held) = particles.get_mut(*e).expect("every slot is a particle");
             store(s, held);
