@@ -210,6 +210,12 @@ fn run_whole(args: &[String]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// `cargo xtask bench [--steps N] [--rounds R]`: the paper dam break, N steps (default 3,000)
+/// after 50 warm-up steps on 1 and then 2 threads, R times (default 1) in turn: each run's
+/// rate, the speed-up of each round and (R > 1) their median, and the stages' shares of the
+/// step over all rounds together (issue 17's figures: the partly serial stages and the copies
+/// between the components and the table). With several rounds the machine's drifts, which move
+/// one round's speed-up by tens of per cent, show in the spread and weigh less in the median.
 pub fn run(args: &[String]) -> std::result::Result<(), String> {
     if args.first().map(String::as_str) == Some("--whole") {
         return run_whole(&args[1..]);
@@ -220,32 +226,57 @@ pub fn run(args: &[String]) -> std::result::Result<(), String> {
     if args.first().map(String::as_str) == Some("--scale-case") {
         return run_scale_case(&args[1..]);
     }
-    let steps = steps_arg(args, 3000)?;
+    let (mut steps, mut rounds) = (3000u64, 1usize);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--steps" => steps = it.next().and_then(|s| s.parse().ok()).ok_or("--steps takes a number")?,
+            "--rounds" => rounds = it.next().and_then(|s| s.parse().ok()).filter(|n| *n > 0).ok_or("--rounds takes a number >= 1")?,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
     let path = crate::root().join("scenes/dam_break.ron");
     let scene = Scene::load(&path).map_err(|e| e.to_string())?;
-    println!("dam_break (paper resolution), {steps} steps after 50 warm-up steps, release build");
-    let results = [measure(&scene, 1, steps)?, measure(&scene, 2, steps)?];
-    println!("{:>8} {:>10} {:>9} {:>10} {:>22}", "threads", "particles", "steps", "wall [s]", "particle-steps/s");
-    for r in &results {
-        let rate = r.particles as f64 * r.steps as f64 / r.wall;
-        println!("{:>8} {:>10} {:>9} {:>10.2} {:>22.3e}", r.threads, r.particles, r.steps, r.wall, rate);
+    println!("dam_break (paper resolution), {steps} steps after 50 warm-up steps, release build, {rounds} round(s) of 1 then 2 threads");
+    // results[round] = [1 thread, 2 threads]: the rounds alternate the two so that the shared
+    // machine's drifts fall on both.
+    let mut results = Vec::new();
+    for _ in 0..rounds {
+        results.push([measure(&scene, 1, steps)?, measure(&scene, 2, steps)?]);
     }
-    println!("speed-up 2 threads / 1 thread: {:.2}", results[0].wall / results[1].wall);
-    println!("\nper-stage share of the step time:");
+    println!("{:>6} {:>8} {:>10} {:>9} {:>10} {:>22}", "round", "threads", "particles", "steps", "wall [s]", "particle-steps/s");
+    for (k, round) in results.iter().enumerate() {
+        for r in round {
+            let rate = r.particles as f64 * r.steps as f64 / r.wall;
+            println!("{:>6} {:>8} {:>10} {:>9} {:>10.2} {:>22.3e}", k + 1, r.threads, r.particles, r.steps, r.wall, rate);
+        }
+    }
+    let mut speedups: Vec<f64> = results.iter().map(|[one, two]| one.wall / two.wall).collect();
+    if rounds == 1 {
+        println!("speed-up 2 threads / 1 thread: {:.2}", speedups[0]);
+    } else {
+        println!("speed-up 2 threads / 1 thread per round: {}", speedups.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" / "));
+        speedups.sort_by(f64::total_cmp);
+        println!("median speed-up 2 threads / 1 thread: {:.2}", speedups[rounds / 2]);
+    }
+    // The shares over all rounds together: each stage's seconds summed over the rounds, over
+    // the summed step time.
+    let sum = |threads: usize, f: &dyn Fn(&Timing) -> f64| results.iter().map(|r| f(&r[threads])).sum::<f64>();
+    let tot: Vec<f64> = (0..2).map(|k| sum(k, &|r| r.stages.iter().map(|(_, t)| t).sum())).collect();
+    println!("\nper-stage share of the step time{}:", if rounds > 1 { ", all rounds together" } else { "" });
     println!("{:>20} {:>12} {:>12}", "stage", "1 thread", "2 threads");
-    let tot: Vec<f64> = results.iter().map(|r| r.stages.iter().map(|(_, t)| t).sum()).collect();
-    for (k, (name, t1)) in results[0].stages.iter().enumerate() {
-        let t2 = results[1].stages[k].1;
-        println!("{:>20} {:>11.1}% {:>11.1}%", name, 100.0 * t1 / tot[0], 100.0 * t2 / tot[1]);
+    for (k, (name, _)) in results[0][0].stages.iter().enumerate() {
+        let stage = |r: &Timing| r.stages[k].1;
+        println!("{:>20} {:>11.1}% {:>11.1}%", name, 100.0 * sum(0, &stage) / tot[0], 100.0 * sum(1, &stage) / tot[1]);
     }
     // Issue 17's figures: the stages that are (partly) serial, and the copies between the
     // components and the table within them.
-    let share = |r: &Timing, k: usize, f: &dyn Fn(&Timing) -> f64| 100.0 * f(r) / tot[k];
+    let share = |k: usize, f: &dyn Fn(&Timing) -> f64| 100.0 * sum(k, f) / tot[k];
     let serial =
         |r: &Timing| r.stages.iter().filter(|(n, _)| matches!(*n, "neighbour_search" | "correction" | "diagnostics")).map(|(_, t)| t).sum::<f64>();
-    println!("{:>20} {:>11.1}% {:>11.1}%", "search+corr.+diag.", share(&results[0], 0, &serial), share(&results[1], 1, &serial));
-    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy in", share(&results[0], 0, &|r| r.ecs.0), share(&results[1], 1, &|r| r.ecs.0));
-    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy out", share(&results[0], 0, &|r| r.ecs.1), share(&results[1], 1, &|r| r.ecs.1));
+    println!("{:>20} {:>11.1}% {:>11.1}%", "search+corr.+diag.", share(0, &serial), share(1, &serial));
+    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy in", share(0, &|r| r.ecs.0), share(1, &|r| r.ecs.0));
+    println!("{:>20} {:>11.1}% {:>11.1}%", "ECS copy out", share(0, &|r| r.ecs.1), share(1, &|r| r.ecs.1));
     Ok(())
 }
 

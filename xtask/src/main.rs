@@ -1,7 +1,8 @@
 //! Project tasks that are too heavy for `cargo test`: `cargo xtask <task>`.
 //!
-//! - `bench [--steps N]`: the paper-resolution dam break for N steps (default 3000) on 1 and on
-//!   2 threads, side by side in this process: particle-steps per second and the per-stage split.
+//! - `bench [--steps N] [--rounds R]`: the paper-resolution dam break for N steps (default 3000)
+//!   on 1 and on 2 threads, side by side in this process, R rounds in turn (default 1):
+//!   particle-steps per second, the speed-up (its median over the rounds) and the per-stage split.
 //!   `bench --scale [--steps N]`: the dam break at l0, l0/2, l0/4 and l0/8 (15 k to 850 k
 //!   particles), N steps each (default 200) on 2 threads, each in a process of its own, the
 //!   faster of two rounds: particle-steps/s, peak memory per particle, stage shares.
@@ -100,7 +101,7 @@ fn main() -> ExitCode {
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
         Some("pressure") => pressure::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] | bench --scale [--steps N] | bench --whole [--rounds N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
+        _ => Err("usage: cargo xtask <bench [--steps N] [--rounds R] | bench --scale [--steps N] | bench --whole [--rounds N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {
