@@ -26,9 +26,10 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 /// free-surface flag), table by table of the ECS storage: the `k`-th particle of the query is
 /// the one binned into slot `slot_of_query[k]` (the same order
 /// [`crate::neighbours::bin_particles`] read them in). Each table of the storage first checks
-/// that its particles are the ones binned there (against `entity_of_query`), then gathers one column at a time: the five columns
-/// gathered together queued their scattered loads behind each other (a run of the paper dam
-/// break on one thread: 227 us a step that way).
+/// that its particles are the ones binned there (its entities against `entity_of_query`, read
+/// in order), then gathers one column at a time: a row's five values gathered together queued
+/// their scattered loads behind each other (the paper dam break, one thread: 153-165 us a step
+/// that way, 80-92 us so).
 pub fn write_back(
     table: Res<ParticleTable>,
     mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
