@@ -1,5 +1,5 @@
-//! `pair_stats SCENE T1,T2,...`: at each simulated time, the step's pairs (the pair list's
-//! entries) per particle, how many of them have a ghost neighbour, and how far apart in the
+//! `pair_stats SCENE T1,T2,...` (or `T1 T2 ...`): at each simulated time, the step's pairs
+//! (the pair list's entries) per particle, how many of them have a ghost neighbour, and how far apart in the
 //! cell-sorted table two particles of consecutive query order are, on average (1 when the
 //! query order is the cell order; the copies between the ECS and the table read and write
 //! more scattered memory as it grows).
@@ -7,7 +7,9 @@ use mrmps_engine::neighbours::{PairList, ParticleTable};
 use mrmps_engine::{Simulation, scene::Scene};
 pub fn main(args: &[String]) {
     let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
-    let times: Vec<f64> = args[2].split(',').map(|t| t.parse().expect("times in s, comma-separated")).collect();
+    // The times as one list (`0.1,0.2`) or several arguments (`0.1 0.2`, once silently cut to
+    // the first).
+    let times: Vec<f64> = args[2..].iter().flat_map(|a| a.split(',')).map(|t| t.parse().expect("times in s, comma- or space-separated")).collect();
     let mut sim = Simulation::new(&scene, 2).unwrap();
     println!("{:>8} {:>10} {:>15} {:>12} {:>16}", "t [s]", "pairs", "per particle", "ghost pairs", "mean slot jump");
     for t in times {
