@@ -25,7 +25,7 @@ use glam::DMat2;
 pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
-    let (slot_of_query, entity) = (&t.slot_of_query, &t.entity_of_query);
+    let (slot_of_query, entity_of_query, entity) = (&t.slot_of_query, &t.entity_of_query, &t.entity);
     let (active, n_out, p_out, fs_out) = (&t.active, &mut t.n, &mut t.p, &mut t.free_surface);
     let (grad_out, corr_out) = (&mut t.grad_p, &mut t.gradient_correction);
     let mut restore = |s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
@@ -38,7 +38,7 @@ pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &
         }
     };
     let rows = particles.iter().map(|(e, n, p, fs, held)| (e, (n, p, fs, held)));
-    if !walk_in_binning_order(slot_of_query, entity, rows, &mut restore) {
+    if !walk_in_binning_order(slot_of_query, entity_of_query, rows, &mut restore) {
         // Only if something changed the particle set within the step: slower but correct.
         for (s, e) in entity.iter().enumerate().filter(|(s, _)| !active[*s]) {
             let (_, n, p, fs, held) = particles.get(*e).expect("every slot is a particle");
@@ -62,6 +62,52 @@ pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: R
         for (s, e) in t.entity.iter().enumerate().filter(|(s, _)| t.level[*s] > 0 && t.active[*s]) {
             let (_, held) = particles.get_mut(*e).expect("every slot is a particle");
             store(s, held);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Simulation;
+    use crate::components::ParticleBundle;
+    use crate::scene::{Scene, tests_support::SMALL};
+    use bevy_ecs::system::RunSystemOnce;
+    use glam::DVec2;
+
+    /// A held slot takes its own particle's number density, pressure, flag and held terms,
+    /// whether the query walks the particles binned or one was spawned since (the look-up by
+    /// slot): each particle's values are made distinct, so that a slot given another's shows.
+    #[test]
+    fn restore_gives_each_held_slot_its_own_particles_terms_whatever_changed_the_particle_set() {
+        let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, time_stepping: PerLevel,").replace(
+            "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",
+            "levels: [(spacing_ratio: 2)], fluid: [(min_m: (0.0, 0.0), max_m: (0.06, 0.1)), (min_m: (0.06, 0.0), max_m: (0.1, 0.1), level: 1)]",
+        );
+        for spawn in [false, true] {
+            let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
+            let w = sim.world_mut();
+            w.run_system_once(crate::neighbours::bin_particles).unwrap();
+            let mut q = w.query::<(Entity, &mut NumberDensity, &mut Pressure, &mut FreeSurface, &mut HeldTerms)>();
+            for (k, (_, mut n, mut p, mut fs, mut held)) in q.iter_mut(w).enumerate() {
+                let v = k as f64;
+                (n.0, p.0, fs.0, held.grad_p) = (v, 2.0 * v, k % 3 == 0, DVec2::new(3.0 * v, -v));
+            }
+            if spawn {
+                // In the particles' table, after them: the query walks one item more than was binned.
+                w.spawn((ParticleBundle::at_rest(DVec2::new(0.05, 0.05), crate::components::Role::Fluid), HeldTerms::default()));
+            }
+            let len = w.resource::<ParticleTable>().len();
+            w.resource_mut::<ParticleTable>().active = vec![false; len];
+            w.run_system_once(restore_held_terms).unwrap();
+            let t = w.resource::<ParticleTable>();
+            for s in 0..t.len() {
+                let e = w.entity(t.entity[s]);
+                assert_eq!(t.n[s], e.get::<NumberDensity>().unwrap().0, "slot {s}, spawn {spawn}");
+                assert_eq!(t.p[s], e.get::<Pressure>().unwrap().0);
+                assert_eq!(t.free_surface[s], e.get::<FreeSurface>().unwrap().0);
+                assert_eq!(t.grad_p[s], e.get::<HeldTerms>().unwrap().grad_p);
+            }
         }
     }
 }

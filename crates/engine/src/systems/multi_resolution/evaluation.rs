@@ -397,8 +397,8 @@ pub fn gather_layouts(particles: Query<(Entity, &FictitiousLayout)>, mut table: 
     let t = &mut *table;
     t.layout.clear();
     t.layout.resize(t.len(), FictitiousLayout::Square);
-    let (slot_of_query, entity, out) = (&t.slot_of_query, &t.entity_of_query, &mut t.layout);
-    if !walk_in_binning_order(slot_of_query, entity, particles.iter().map(|(e, l)| (e, *l)), |s, l| out[s] = l) {
+    let (slot_of_query, entity_of_query, entity, out) = (&t.slot_of_query, &t.entity_of_query, &t.entity, &mut t.layout);
+    if !walk_in_binning_order(slot_of_query, entity_of_query, particles.iter().map(|(e, l)| (e, *l)), |s, l| out[s] = l) {
         // Only if something changed the particle set within the step: slower but correct.
         for (s, e) in entity.iter().enumerate() {
             out[s] = *particles.get(*e).expect("every slot is a particle").1;
