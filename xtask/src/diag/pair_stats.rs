@@ -1,8 +1,8 @@
 //! `pair_stats SCENE T1,T2,...` (or `T1 T2 ...`): at each simulated time, the step's pairs
-//! (the pair list's entries) per particle, how many of them have a ghost neighbour, and how far apart in the
-//! cell-sorted table two particles of consecutive query order are, on average (1 when the
-//! query order is the cell order; the copies between the ECS and the table read and write
-//! more scattered memory as it grows).
+//! (the pair list's entries) per particle, how many of them have a ghost neighbour, and how
+//! far apart in the cell-sorted table two particles of consecutive query order are, on
+//! average (1 when the query order is the cell order; the copies between the ECS and the
+//! table read and write more scattered memory as it grows).
 use mrmps_engine::neighbours::{PairList, ParticleTable};
 use mrmps_engine::{Simulation, scene::Scene};
 pub fn main(args: &[String]) {
