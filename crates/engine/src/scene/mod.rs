@@ -168,7 +168,8 @@ pub enum DensityModel {
         clump_margin: f64,
         /// The artificial viscosity coefficient `alpha`, dimensionless, >= 0 (default 0.02;
         /// delta-SPH uses 0.01 to 0.05), on the compression of pairs: it damps the acoustic
-        /// waves, which the carried density keeps (`systems::continuity::artificial_viscosity`).
+        /// waves, which the carried density keeps (`systems::continuity::artificial_viscosity`;
+        /// its length is `l0` on every level).
         #[serde(default = "default_continuity_viscosity")]
         viscosity: f64,
     },

@@ -195,17 +195,23 @@ pub fn wall_pressure_from_fluid(params: Res<MpsParams>, clock: Res<SimClock>, pa
 }
 
 /// Artificial viscosity on the compression of pairs (the momentum part of delta-SPH,
-/// Monaghan's form, Antuono et al. 2010): `du_i/dt = alpha c d/n0 sum_j s_ij pi_ij g_ij`,
-/// `pi_ij = (u_j - u_i) . r_ij / r_ij^2`, `s_ij` the mean of the spacings the two particles'
-/// pair terms were evaluated at (`l0` in one level), over the pressured neighbours, after the
-/// pressure correction, moving the particle as the correction does (`r += dt du`). It damps the
+/// Monaghan's form, Antuono et al. 2010): `du_i/dt = alpha c l0 d/n0 sum_j pi_ij g_ij`,
+/// `pi_ij = (u_j - u_i) . r_ij / r_ij^2`, over the pressured neighbours, after the pressure
+/// correction, moving the particle as the correction does (`r += dt du`). It damps the
 /// acoustic waves that the carried density no longer forgets from step to step (the
 /// number-density pressure is rebuilt from the positions every step): without it still water
 /// rings at +-5 % of `rho g h` for the whole run. A pair that approaches is pushed apart, one
 /// that separates held together, equally and oppositely in momentum (`g_ji = -g_ij` in one
-/// level; across scales `m_i g_ij = -m_j g_ji` with the balanced interface forces, and `s_ij`
-/// is the same on both sides: with each side's own spacing, a split coarse particle and an
-/// unsplit one exchanged unequal momenta).
+/// level; across scales `m_i g_ij = -m_j g_ji` with the balanced interface forces).
+///
+/// The length is the finest spacing `l0` on every level (a choice of ours: the paper has no
+/// such term). The viscosity it models, about `alpha c l0`, is a numerical one that vanishes
+/// as the spacing does; with each pair's own spacing a coarse level carried 2 or 4 times the
+/// single-resolution run's, and the paper dam break's multi-resolution front fell behind
+/// single resolution's steadily as the coarse block collapsed (0.070 in `Z` at 0.26 s, 0.059
+/// with `l0`; docs/method-choices.md, "Pressure quality"). It is the same on both sides of a
+/// pair, as momentum asks. (The diffusive term keeps each particle's own scale: with `l0`
+/// there too, a level four times coarser blew up at the impact, tests/hard_cases.rs.)
 pub fn artificial_viscosity(
     params: Res<MpsParams>,
     clock: Res<SimClock>,
@@ -218,7 +224,8 @@ pub fn artificial_viscosity(
         return;
     }
     let dt = clock.dt;
-    let scale = viscosity * params.sound_speed * DIM / params.n0;
+    // `... / n0 * l0`: one level's figures the same bits as with the spacing applied last.
+    let scale = viscosity * params.sound_speed * DIM / params.n0 * params.l0;
     let t = &*table;
     let (pos, vel, role) = (&t.pos, &t.vel, &t.role);
     let multi = !t.scale_level.is_empty();
@@ -243,7 +250,6 @@ pub fn artificial_viscosity(
                 }
             }
             let normal = towards_wall.normalize_or_zero();
-            let s_i = pair_spacing(&params, t, i, multi);
             let mut sum = DVec2::ZERO;
             for e in a..b {
                 let j = blk.j[e] as usize;
@@ -257,14 +263,9 @@ pub fn artificial_viscosity(
                 // (with the whole relative velocity the floor drags the front back, 0.28 in Z
                 // at 0.25 s of the paper dam break).
                 let du = if role[j] == Role::Fluid { du } else { normal * du.dot(normal) };
-                let pi = du.dot(r) / r.length_squared();
-                // Across scales, the pair's mean spacing, the same on both sides: with the
-                // balanced pair factors (`m_i g_ij = -m_j g_ji`) the two velocity changes are
-                // then equal and opposite in momentum, as within a level.
-                sum += g * if multi { 0.5 * (s_i + pair_spacing(&params, t, j, multi)) * pi } else { pi };
+                sum += g * (du.dot(r) / r.length_squared());
             }
-            // One level: the spacing is the same for every pair, taken out of the sum.
-            *o = sum * (scale * if multi { 1.0 } else { s_i } * dt);
+            *o = sum * (scale * dt);
         }
     });
     let t = &mut *table;
@@ -354,8 +355,9 @@ mod tests {
         // (and within 0.2 m of the interface) is given a velocity field and the rest none, so
         // that no wall pair acts; the viscosity's velocity changes, weighted by the particles'
         // masses (spacing^2), must then sum to zero: to round-off, 1e-12 of their sum of
-        // magnitudes. (With each side's own spacing instead of the pair's mean, the split and
-        // unsplit coarse particles exchange unequal momenta: 6e-4 of it, measured.)
+        // magnitudes. (With each side's own spacing as the viscosity's length instead of one
+        // for the pair, the split and unsplit coarse particles exchanged unequal momenta: 6e-4
+        // of it, measured; the length is now `l0` for every pair.)
         use bevy_ecs::system::RunSystemOnce;
         let text = r#"Scene(
             name: "viscosity_interface",
@@ -403,6 +405,59 @@ mod tests {
         assert!(magnitude > 0.0 && across > 20, "the field must act across the interface ({across} slots)");
         println!("momentum change {:.1e} of its sum of magnitudes", total.length() / magnitude);
         assert!(total.length() < 1e-12 * magnitude, "momentum change {total} against {magnitude}");
+    }
+
+    /// The viscosity's length is `l0` on every level, so that a coarse level carries the
+    /// viscosity of the fine one (about `alpha c l0`), not twice it: in a shear `u = (k y^2, 0)`,
+    /// whose viscous acceleration `nu d2u/dy2` is the same everywhere, the interior coarse
+    /// particles (twice the spacing) are accelerated as much as the fine ones. With each
+    /// pair's own spacing as the length the ratio was 2 (the multi-resolution dam break's
+    /// front then lagged single resolution's, docs/method-choices.md).
+    #[test]
+    fn the_viscosity_is_the_same_on_every_level() {
+        use bevy_ecs::system::RunSystemOnce;
+        let text = r#"Scene(
+            name: "viscosity_levels",
+            numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+                       sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0,
+                       density: Continuity(diffusion: 0.1, viscosity: 0.5), gradient_correction: All,
+                       gravity_ramp_s: 0.0, coarse_split: Blended),
+            end_time_s: 0.1,
+            tank: (width_m: 0.96, height_m: 0.6),
+            levels: [(spacing_ratio: 2)],
+            fluid: [
+                (min_m: (0.0, 0.0), max_m: (0.48, 0.6)),
+                (min_m: (0.48, 0.0), max_m: (0.96, 0.6), level: 1),
+            ],
+        )"#;
+        let mut sim = Simulation::new(&Scene::from_ron(text).unwrap(), 1).unwrap();
+        sim.step().unwrap();
+        let world = sim.world_mut();
+        let shear = |x: DVec2| DVec2::new(10.0 * (x.y - 0.3).powi(2), 0.0);
+        let before: Vec<DVec2> = {
+            let mut t = world.resource_mut::<ParticleTable>();
+            for i in 0..t.len() {
+                t.vel[i] = if t.role[i] == Role::Fluid { shear(t.pos[i]) } else { DVec2::ZERO };
+            }
+            t.vel.clone()
+        };
+        world.run_system_once(artificial_viscosity).unwrap();
+        let t = world.resource::<ParticleTable>();
+        // Mean change of u_x over the interior of each half: away from the walls, the
+        // surface and the interface (each side's kernel off it), all of one scale.
+        let mean = |xs: std::ops::Range<f64>, level: u8| {
+            let du: Vec<f64> = (0..t.len())
+                .filter(|&i| t.role[i] == Role::Fluid && t.level[i] == level && t.single_scale[i])
+                .filter(|&i| xs.contains(&t.pos[i].x) && (0.15..0.45).contains(&t.pos[i].y))
+                .map(|i| t.vel[i].x - before[i].x)
+                .collect();
+            assert!(du.len() > 50, "{} interior particles on level {level}", du.len());
+            du.iter().sum::<f64>() / du.len() as f64
+        };
+        let (fine, coarse) = (mean(0.1..0.34, 0), mean(0.62..0.86, 1));
+        println!("mean du_x: fine {fine:.3e}, coarse {coarse:.3e}, ratio {:.3}", coarse / fine);
+        assert!(fine > 0.0, "the shear must be damped: {fine}");
+        assert!((0.8..1.25).contains(&(coarse / fine)), "coarse / fine {:.3}", coarse / fine);
     }
 
     #[test]
