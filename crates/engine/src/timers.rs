@@ -33,8 +33,10 @@ impl StageTimers {
 
 /// Wall time of the copies between the particles' components and the cell-sorted table, s,
 /// summed over the run: what keeping the particles as entities costs (the "ECS tax"). Part of
-/// the neighbour-search stage (`copy_in_s`, reading the components in
-/// [`crate::neighbours::bin_particles`]) and of the correction stage (`copy_out_s`,
+/// the neighbour-search stage (`copy_in_s`, what [`crate::neighbours::bin_particles`] copies
+/// out of the components before its sort: the entities only when the particles are in one ECS
+/// table, whose columns the sort and the fill then read in place; all five columns with
+/// several) and of the correction stage (`copy_out_s`,
 /// [`crate::systems::correction::write_back`]).
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct EcsCopyTimes {

@@ -98,7 +98,18 @@ impl CellGrid {
     ///
     /// Leaves each slot's global cell in `keys` (what [`CellGrid::index_in`] gives after the
     /// fit), its lattice cell computed once for both.
-    pub(super) fn fit(&mut self, level: &[u8], pos: &[DVec2], keys: &mut Vec<u32>, coords: &mut Vec<(u32, u32)>) {
+    ///
+    /// `level` and `pos` are read through `lv` and `xv`: the binning passes the ECS's own
+    /// component slices (`Level`, `Position`) as well as plain values.
+    pub(super) fn fit<L: Sync, P: Sync>(
+        &mut self,
+        level: &[L],
+        pos: &[P],
+        lv: &(impl Fn(&L) -> u8 + Sync),
+        xv: &(impl Fn(&P) -> DVec2 + Sync),
+        keys: &mut Vec<u32>,
+        coords: &mut Vec<(u32, u32)>,
+    ) {
         use rayon::prelude::*;
         let n = self.levels.len();
         coords.resize(pos.len(), (0, 0));
@@ -109,20 +120,20 @@ impl CellGrid {
         // (the whole fit 160 -> 72 us on the paper dam break, one thread).
         // In runs of `BINNING_RUN` slots in parallel (a small scene is one run, on one thread);
         // the extremes are exact in any order.
-        let lattice_cells = |out: &mut [(u32, u32)], ls: &[u8], ps: &[DVec2]| {
+        let lattice_cells = |out: &mut [(u32, u32)], ls: &[L], ps: &[P]| {
             if let [g] = levels.as_slice() {
                 for (c, p) in out.iter_mut().zip(ps) {
-                    *c = g.lattice_coords(*p);
+                    *c = g.lattice_coords(xv(p));
                 }
             } else {
                 for (c, (l, p)) in out.iter_mut().zip(ls.iter().zip(ps)) {
-                    *c = levels[*l as usize].lattice_coords(*p);
+                    *c = levels[lv(l) as usize].lattice_coords(xv(p));
                 }
             }
         };
         type Boxes = Vec<((u32, u32), (u32, u32))>;
         let empty = || -> Boxes { vec![((u32::MAX, u32::MAX), (0, 0)); n] };
-        let extremes = |cs: &[(u32, u32)], ls: &[u8]| -> Boxes {
+        let extremes = |cs: &[(u32, u32)], ls: &[L]| -> Boxes {
             (0..n)
                 .map(|l| {
                     let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
@@ -132,7 +143,7 @@ impl CellGrid {
                     if n == 1 {
                         cs.iter().for_each(|c| take(*c));
                     } else {
-                        cs.iter().zip(ls).filter(|(_, k)| **k as usize == l).for_each(|(c, _)| take(*c));
+                        cs.iter().zip(ls).filter(|(_, k)| lv(k) as usize == l).for_each(|(c, _)| take(*c));
                     }
                     ((x0, y0), (x1, y1))
                 })
@@ -164,14 +175,14 @@ impl CellGrid {
         self.cell_start.resize(first as usize + 1, 0);
         keys.resize(pos.len(), 0);
         let levels = &self.levels;
-        let global_cells = |ks: &mut [u32], ls: &[u8], cs: &[(u32, u32)]| {
+        let global_cells = |ks: &mut [u32], ls: &[L], cs: &[(u32, u32)]| {
             if let [g] = levels.as_slice() {
                 for (k, &(cx, cy)) in ks.iter_mut().zip(cs) {
                     *k = g.global_cell(cx, cy);
                 }
             } else {
                 for (k, (l, &(cx, cy))) in ks.iter_mut().zip(ls.iter().zip(cs)) {
-                    *k = levels[*l as usize].global_cell(cx, cy);
+                    *k = levels[lv(l) as usize].global_cell(cx, cy);
                 }
             }
         };
@@ -408,7 +419,7 @@ mod tests {
             let (level, pos) = scatter(n);
             let mut grid = CellGrid::for_domain(&domain, &[0.004, 0.008, 0.016]);
             let (mut keys, mut coords) = (Vec::new(), Vec::new());
-            grid.fit(&level, &pos, &mut keys, &mut coords);
+            grid.fit(&level, &pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut keys, &mut coords);
             for l in 0..3 {
                 let g = grid.levels[l];
                 let cells: Vec<(u32, u32)> = pos.iter().zip(&level).filter(|(_, k)| **k as usize == l).map(|(p, _)| g.lattice_coords(*p)).collect();

@@ -78,7 +78,7 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
 /// grid's cell ranges, with the sort's buffers in `scratch`.
 fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut SortScratch) {
     let n = table.len();
-    grid.fit(&table.level, &table.pos, &mut table.cell, &mut scratch.coords);
+    grid.fit(&table.level, &table.pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut table.cell, &mut scratch.coords);
     counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, &mut scratch.order, &mut scratch.next);
     let sorted_at = &scratch.order;
     // `order[new] = old`, to gather each array in the new order.
@@ -122,11 +122,30 @@ pub struct SortScratch {
     /// Entry of each sorted position (the inverse of `order`).
     entry_of: Vec<u32>,
     key: Vec<u32>,
+    /// The particles' columns copied out of the ECS, only when they are stored in more than
+    /// one table (else the binning reads the table's own slices).
+    copy: ColumnCopy,
+}
+
+/// The columns the binning reads, in query order, copied from several ECS tables into one.
+#[derive(Default)]
+struct ColumnCopy {
     entity: Vec<Entity>,
     role: Vec<Role>,
     level: Vec<u8>,
     pos: Vec<DVec2>,
     vel: Vec<DVec2>,
+}
+
+/// The binning's inputs in query order: the ECS table's own column slices (one table, the
+/// usual case) or a copy of several tables' ([`ColumnCopy`]); `L` and `P` are the component
+/// types or their values (`V` the velocity's).
+struct Columns<'a, L, P, V> {
+    entity: &'a [Entity],
+    role: &'a [Role],
+    level: &'a [L],
+    pos: &'a [P],
+    vel: &'a [V],
 }
 
 /// Stage 1, neighbour search: copies the particles into [`ParticleTable`] in cell order
@@ -143,37 +162,68 @@ pub fn bin_particles(
     // cost as much as the loops themselves.
     let s = &mut *scratch;
     let grid = &mut *grid;
+    let t = &mut *table;
     let copy_start = std::time::Instant::now();
-    // Table by table of the ECS storage, each column as a slice, copied in parallel when the
-    // scene is large.
     let tables: Vec<_> = particles.contiguous_iter().expect("particle components are stored in tables").collect();
+    if let [(entity, pos, vel, role, level)] = tables.as_slice() {
+        // One table (every shipped scene): the sort and the fill read its columns where they
+        // are, so that the only copy out of the ECS is the entities' (`entity_of_query`, which
+        // the write-back checks against). A copy of all five columns first was 2 % of the
+        // paper dam break's step on 2 threads ("ECS copy in", issue 17).
+        t.entity_of_query.clear();
+        t.entity_of_query.extend_from_slice(entity);
+        ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
+        let columns = Columns { entity, role, level, pos, vel };
+        fill_table(t, grid, s, &columns, |l| l.0, |x| x.0, |u| u.0);
+        return;
+    }
+    // Several tables: each column copied into one, as slices, in parallel when the scene is large.
+    let c = &mut s.copy;
     let n: usize = tables.iter().map(|(e, ..)| e.len()).sum();
-    s.entity.resize(n, Entity::PLACEHOLDER);
-    s.role.resize(n, Role::Ghost);
-    s.level.resize(n, 0);
-    s.pos.resize(n, DVec2::ZERO);
-    s.vel.resize(n, DVec2::ZERO);
+    c.entity.resize(n, Entity::PLACEHOLDER);
+    c.role.resize(n, Role::Ghost);
+    c.level.resize(n, 0);
+    c.pos.resize(n, DVec2::ZERO);
+    c.vel.resize(n, DVec2::ZERO);
     let mut first = 0;
     for (e, p, v, r, l) in tables {
         let rows = first..first + e.len();
         first = rows.end;
         let columns = (
-            s.entity[rows.clone()].par_iter_mut(),
-            s.role[rows.clone()].par_iter_mut(),
-            s.level[rows.clone()].par_iter_mut(),
-            s.pos[rows.clone()].par_iter_mut(),
-            s.vel[rows].par_iter_mut(),
+            c.entity[rows.clone()].par_iter_mut(),
+            c.role[rows.clone()].par_iter_mut(),
+            c.level[rows.clone()].par_iter_mut(),
+            c.pos[rows.clone()].par_iter_mut(),
+            c.vel[rows].par_iter_mut(),
         );
         let from = (e.par_iter(), r.par_iter(), l.par_iter(), p.par_iter(), v.par_iter());
         (columns, from).into_par_iter().with_min_len(BINNING_RUN).for_each(|((se, sr, sl, sp, sv), (e, r, l, p, v))| {
             (*se, *sr, *sl, *sp, *sv) = (*e, *r, l.0, p.0, v.0);
         });
     }
+    t.entity_of_query.clone_from(&c.entity);
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
-    grid.fit(&s.level, &s.pos, &mut s.key, &mut s.coords);
+    let copy = std::mem::take(&mut s.copy);
+    let columns = Columns { entity: &copy.entity, role: &copy.role, level: &copy.level, pos: &copy.pos, vel: &copy.vel };
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u);
+    s.copy = copy;
+}
+
+/// The binning proper: each entry's cell (`CellGrid::fit`), the counting sort and the fill of
+/// the table in cell order from `c` (`level`, `pos` and `vel` read through `lv`, `xv`, `uv`).
+fn fill_table<L: Sync, P: Sync, V: Sync>(
+    t: &mut ParticleTable,
+    grid: &mut CellGrid,
+    s: &mut SortScratch,
+    c: &Columns<L, P, V>,
+    lv: impl Fn(&L) -> u8 + Sync,
+    xv: impl Fn(&P) -> DVec2 + Sync,
+    uv: impl Fn(&V) -> DVec2 + Sync,
+) {
+    let n = c.entity.len();
+    grid.fit(c.level, c.pos, &lv, &xv, &mut s.key, &mut s.coords);
     counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order, &mut s.next);
     grid.builds += 1;
-    let t = &mut *table;
     t.entity.resize(n, Entity::PLACEHOLDER);
     t.role.resize(n, Role::Ghost);
     t.level.resize(n, 0);
@@ -185,17 +235,17 @@ pub fn bin_particles(
         // One task: each entry straight to its slot, one array at a time (the six scattered
         // stores of an entry together queued behind each other: 113 -> 81 us a binning of the
         // paper dam break, one thread).
-        fn scatter<T: Copy>(to: &mut [T], from: &[T], order: &[u32]) {
+        fn scatter<T: Copy, U>(to: &mut [T], from: &[U], order: &[u32], f: impl Fn(&U) -> T) {
             for (v, &slot) in from.iter().zip(order) {
-                to[slot as usize] = *v;
+                to[slot as usize] = f(v);
             }
         }
-        scatter(&mut t.entity, &s.entity, &s.order);
-        scatter(&mut t.role, &s.role, &s.order);
-        scatter(&mut t.level, &s.level, &s.order);
-        scatter(&mut t.pos, &s.pos, &s.order);
-        scatter(&mut t.vel, &s.vel, &s.order);
-        scatter(&mut t.cell, &s.key, &s.order);
+        scatter(&mut t.entity, c.entity, &s.order, |e| *e);
+        scatter(&mut t.role, c.role, &s.order, |r| *r);
+        scatter(&mut t.level, c.level, &s.order, &lv);
+        scatter(&mut t.pos, c.pos, &s.order, &xv);
+        scatter(&mut t.vel, c.vel, &s.order, &uv);
+        scatter(&mut t.cell, &s.key, &s.order, |k| *k);
     } else {
         // Each slot gathers its entry, in parallel: `entry_of` inverts `order` (a scatter of
         // one array) first.
@@ -212,14 +262,12 @@ pub fn bin_particles(
             t.vel.par_iter_mut(),
             t.cell.par_iter_mut(),
         );
-        columns.into_par_iter().with_min_len(BINNING_RUN).for_each(|(&q, e, r, l, x, u, c)| {
+        let key = &s.key;
+        columns.into_par_iter().with_min_len(BINNING_RUN).for_each(|(&q, e, r, l, x, u, k)| {
             let q = q as usize;
-            (*e, *r, *l, *x, *u, *c) = (s.entity[q], s.role[q], s.level[q], s.pos[q], s.vel[q], s.key[q]);
+            (*e, *r, *l, *x, *u, *k) = (c.entity[q], c.role[q], lv(&c.level[q]), xv(&c.pos[q]), uv(&c.vel[q]), key[q]);
         });
     }
-    // The entities in query order go to the table as they are; the scratch keeps the table's
-    // old array to fill at the next binning.
-    std::mem::swap(&mut t.entity_of_query, &mut s.entity);
     t.binned_at.clone_from(&t.pos);
     t.predicted_move_m = 0.0;
     if grid.levels.len() > 1 {
@@ -251,6 +299,47 @@ mod tests {
     use crate::Simulation;
     use crate::scene::{Scene, tests_support::SMALL};
     use bevy_ecs::system::RunSystemOnce;
+
+    /// The binning's contract, whether the particles sit in one ECS table (it reads the
+    /// table's own columns) or in several (it copies them into one first): every slot holds
+    /// its particle's values, the slots are in cell order and, within a cell, in query order
+    /// (the stable sort), and the query-order lists match the query.
+    #[test]
+    fn the_binning_fills_the_table_in_cell_order_from_one_ecs_table_or_several() {
+        #[derive(Component)]
+        struct Marker;
+        for tables in [1, 2] {
+            let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
+            let w = sim.world_mut();
+            if tables == 2 {
+                // Every third particle into a table of its own archetype.
+                let every_third: Vec<Entity> = w.query::<(Entity, &Position)>().iter(w).map(|(e, _)| e).step_by(3).collect();
+                for e in every_third {
+                    w.entity_mut(e).insert(Marker);
+                }
+            }
+            // Distinct velocities (the scene starts at rest), so that a mixed-up column shows.
+            for (k, mut u) in w.query::<&mut Velocity>().iter_mut(w).enumerate() {
+                u.0 = DVec2::new(k as f64, -0.5 * k as f64);
+            }
+            w.run_system_once(bin_particles).unwrap();
+            let query: Vec<(Entity, Position, Velocity, Role, Level)> =
+                w.query::<(Entity, &Position, &Velocity, &Role, &Level)>().iter(w).map(|(e, x, u, r, l)| (e, *x, *u, *r, *l)).collect();
+            assert_eq!(w.query::<&Marker>().iter(w).count() > 0, tables == 2);
+            let t = w.resource::<ParticleTable>();
+            assert_eq!(t.len(), query.len());
+            assert_eq!(t.entity_of_query, query.iter().map(|q| q.0).collect::<Vec<_>>());
+            let mut query_index = vec![0; t.len()];
+            for (q, &(e, x, u, r, l)) in query.iter().enumerate() {
+                let s = t.slot_of_query[q] as usize;
+                query_index[s] = q;
+                assert_eq!((t.entity[s], t.pos[s], t.vel[s], t.role[s], t.level[s]), (e, x.0, u.0, r, l.0), "{tables} table(s), row {q}");
+            }
+            for s in 1..t.len() {
+                assert!((t.cell[s - 1], query_index[s - 1]) < (t.cell[s], query_index[s]), "{tables} table(s), slot {s}");
+            }
+        }
+    }
 
     #[test]
     fn guard_skin_bins_again_when_a_particle_moved_past_half_the_skin() {
