@@ -347,18 +347,10 @@ mod tests {
         assert!(worst < 1e-5, "density changed by {worst} of rho0 in one step");
     }
 
-    #[test]
-    fn the_viscosity_conserves_momentum_across_scales() {
-        // A fine left half and a coarse right half (alpha = 2, blended splits, balanced
-        // interface forces), one step in so that the pair list holds every kind of pair across
-        // the interface (fine-coarse, split-unsplit, blended). The fluid away from the walls
-        // (and within 0.2 m of the interface) is given a velocity field and the rest none, so
-        // that no wall pair acts; the viscosity's velocity changes, weighted by the particles'
-        // masses (spacing^2), must then sum to zero: to round-off, 1e-12 of their sum of
-        // magnitudes. (With each side's own spacing as the viscosity's length instead of one
-        // for the pair, the split and unsplit coarse particles exchanged unequal momenta: 6e-4
-        // of it, measured; the length is now `l0` for every pair.)
-        use bevy_ecs::system::RunSystemOnce;
+    /// A fine left half and a coarse right half of one tank (alpha = 2, blended splits,
+    /// balanced interface forces, the continuity model with a strong viscosity), one step in,
+    /// so that the pair list holds every kind of pair across the interface.
+    fn two_halves_after_one_step() -> Simulation {
         let text = r#"Scene(
             name: "viscosity_interface",
             numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
@@ -377,6 +369,22 @@ mod tests {
         scene.validate().unwrap();
         let mut sim = Simulation::new(&scene, 1).unwrap();
         sim.step().unwrap();
+        sim
+    }
+
+    #[test]
+    fn the_viscosity_conserves_momentum_across_scales() {
+        // A fine left half and a coarse right half (alpha = 2, blended splits, balanced
+        // interface forces), one step in so that the pair list holds every kind of pair across
+        // the interface (fine-coarse, split-unsplit, blended). The fluid away from the walls
+        // (and within 0.2 m of the interface) is given a velocity field and the rest none, so
+        // that no wall pair acts; the viscosity's velocity changes, weighted by the particles'
+        // masses (spacing^2), must then sum to zero: to round-off, 1e-12 of their sum of
+        // magnitudes. (With each side's own spacing as the viscosity's length instead of one
+        // for the pair, the split and unsplit coarse particles exchanged unequal momenta: 6e-4
+        // of it, measured; the length is now `l0` for every pair.)
+        use bevy_ecs::system::RunSystemOnce;
+        let mut sim = two_halves_after_one_step();
         let p = sim.params();
         let world = sim.world_mut();
         let moving = |x: DVec2| (x.x - 0.48).abs() < 0.2 && (0.15..=0.45).contains(&x.y);
@@ -416,22 +424,7 @@ mod tests {
     #[test]
     fn the_viscosity_is_the_same_on_every_level() {
         use bevy_ecs::system::RunSystemOnce;
-        let text = r#"Scene(
-            name: "viscosity_levels",
-            numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
-                       sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0,
-                       density: Continuity(diffusion: 0.1, viscosity: 0.5), gradient_correction: All,
-                       gravity_ramp_s: 0.0, coarse_split: Blended),
-            end_time_s: 0.1,
-            tank: (width_m: 0.96, height_m: 0.6),
-            levels: [(spacing_ratio: 2)],
-            fluid: [
-                (min_m: (0.0, 0.0), max_m: (0.48, 0.6)),
-                (min_m: (0.48, 0.0), max_m: (0.96, 0.6), level: 1),
-            ],
-        )"#;
-        let mut sim = Simulation::new(&Scene::from_ron(text).unwrap(), 1).unwrap();
-        sim.step().unwrap();
+        let mut sim = two_halves_after_one_step();
         let world = sim.world_mut();
         let shear = |x: DVec2| DVec2::new(10.0 * (x.y - 0.3).powi(2), 0.0);
         let before: Vec<DVec2> = {
