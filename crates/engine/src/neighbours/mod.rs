@@ -148,7 +148,7 @@ struct Columns<'a, L, P, V> {
     vel: &'a [V],
 }
 
-/// Stage 1, neighbour search: copies the particles into [`ParticleTable`] in cell order
+/// Stage 1, neighbour search: sorts the particles into [`ParticleTable`] in cell order
 /// (a stable counting sort: slots depend only on positions and spawn order, whatever the
 /// thread count).
 pub fn bin_particles(
@@ -201,11 +201,13 @@ pub fn bin_particles(
             (*se, *sr, *sl, *sp, *sv) = (*e, *r, l.0, p.0, v.0);
         });
     }
-    t.entity_of_query.clone_from(&c.entity);
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
-    let copy = std::mem::take(&mut s.copy);
+    let mut copy = std::mem::take(&mut s.copy);
     let columns = Columns { entity: &copy.entity, role: &copy.role, level: &copy.level, pos: &copy.pos, vel: &copy.vel };
     fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u);
+    // The entities in query order go to the table as they are; the copy keeps the table's old
+    // array to fill at the next binning.
+    std::mem::swap(&mut t.entity_of_query, &mut copy.entity);
     s.copy = copy;
 }
 

@@ -374,9 +374,8 @@ mod tests {
 
     #[test]
     fn the_viscosity_conserves_momentum_across_scales() {
-        // A fine left half and a coarse right half (alpha = 2, blended splits, balanced
-        // interface forces), one step in so that the pair list holds every kind of pair across
-        // the interface (fine-coarse, split-unsplit, blended). The fluid away from the walls
+        // `two_halves_after_one_step`: every kind of pair across the interface (fine-coarse,
+        // split-unsplit, blended) is in the pair list. The fluid away from the walls
         // (and within 0.2 m of the interface) is given a velocity field and the rest none, so
         // that no wall pair acts; the viscosity's velocity changes, weighted by the particles'
         // masses (spacing^2), must then sum to zero: to round-off, 1e-12 of their sum of
