@@ -111,6 +111,7 @@ impl CellGrid {
         coords: &mut Vec<(u32, u32)>,
     ) {
         use rayon::prelude::*;
+        let run = binning_run(pos.len());
         let n = self.levels.len();
         coords.resize(pos.len(), (0, 0));
         let levels = &self.levels;
@@ -118,8 +119,8 @@ impl CellGrid {
         // extremes kept per level in the cell pass were a chain through memory from one slot
         // to the next (the level is known only per slot), which cost as much as the divisions
         // (the whole fit 160 -> 72 us on the paper dam break, one thread).
-        // In runs of `BINNING_RUN` slots in parallel (a small scene is one run, on one thread);
-        // the extremes are exact in any order.
+        // In runs of `binning_run` slots in parallel (one run on one thread); the extremes are
+        // exact in any order.
         let lattice_cells = |out: &mut [(u32, u32)], ls: &[L], ps: &[P]| {
             if let [g] = levels.as_slice() {
                 for (c, p) in out.iter_mut().zip(ps) {
@@ -153,8 +154,8 @@ impl CellGrid {
             a.iter().zip(&b).map(|(a, b)| ((a.0.0.min(b.0.0), a.0.1.min(b.0.1)), (a.1.0.max(b.1.0), a.1.1.max(b.1.1)))).collect()
         };
         let boxes = coords
-            .par_chunks_mut(BINNING_RUN)
-            .zip(level.par_chunks(BINNING_RUN).zip(pos.par_chunks(BINNING_RUN)))
+            .par_chunks_mut(run)
+            .zip(level.par_chunks(run).zip(pos.par_chunks(run)))
             .map(|(out, (ls, ps))| {
                 lattice_cells(out, ls, ps);
                 extremes(out, ls)
@@ -186,7 +187,7 @@ impl CellGrid {
                 }
             }
         };
-        let runs = keys.par_chunks_mut(BINNING_RUN).zip(level.par_chunks(BINNING_RUN).zip(coords.par_chunks(BINNING_RUN)));
+        let runs = keys.par_chunks_mut(run).zip(level.par_chunks(run).zip(coords.par_chunks(run)));
         runs.for_each(|(ks, (ls, cs))| global_cells(ks, ls, cs));
     }
 
@@ -403,8 +404,8 @@ mod tests {
 
     #[test]
     fn the_fit_gives_each_level_the_window_of_its_own_cells_on_both_paths() {
-        // Below and above `BINNING_RUN` (one run, and runs in parallel with their extremes
-        // merged): every level's window is exactly the box of its slots' lattice cells, and
+        // Below and above `BINNING_RUN` (on the test's pool of two or more threads, several runs
+        // either way, in parallel with their extremes merged): every level's window is exactly the box of its slots' lattice cells, and
         // every key is the slot's cell in that window.
         let domain = Domain {
             min: DVec2::ZERO,

@@ -38,10 +38,23 @@ pub const SKIN: f64 = 0.1;
 /// Particles per block of the parallel pair loops.
 pub const BLOCK: usize = 256;
 
-/// Slots per task of the binning's parallel passes: they are a few operations per slot, so a
-/// scene of the paper's size (15 thousand) is one task (on 2 threads, splitting it measured no
-/// faster: waking the second thread costs what it saves), and a large one is split.
+/// Most slots per task of the binning's parallel passes (a large scene is split into runs of
+/// this many), and the size above which the table is filled by a parallel gather.
 pub const BINNING_RUN: usize = 1 << 15;
+
+/// Fewest slots per task of the fit's passes: below twice this a scene is one task.
+pub const BINNING_MIN_RUN: usize = 1 << 12;
+
+/// Slots per task of the fit's passes for `n` slots on the current pool: one run per thread,
+/// within [`BINNING_MIN_RUN`] and [`BINNING_RUN`] (one run on one thread). The paper dam break
+/// (14,738 slots) is two runs on two threads: its fit 92-94 -> 54-58 us a binning (issue 17,
+/// docs/method-choices.md). Only the tasks change with it, not the result.
+pub fn binning_run(n: usize) -> usize {
+    match rayon::current_num_threads() {
+        0 | 1 => n.max(1),
+        threads => n.div_ceil(threads).clamp(BINNING_MIN_RUN, BINNING_RUN),
+    }
+}
 
 /// The one counting sort of the binning, stable: from the cell `keys[k]` of each entry (of
 /// `cells` cells) fills `cell_start` (the first sorted position of each cell, and the total at
@@ -234,20 +247,33 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     t.cell.resize(n, 0);
     t.slot_of_query.clone_from(&s.order);
     if n <= BINNING_RUN {
-        // One task: each entry straight to its slot, one array at a time (the six scattered
-        // stores of an entry together queued behind each other: 113 -> 81 us a binning of the
-        // paper dam break, one thread).
+        // Each entry straight to its slot, one array at a time (the six scattered stores of an
+        // entry together queued behind each other: 113 -> 81 us a binning of the paper dam
+        // break, one thread), the arrays in two tasks (each array written by one core, so no
+        // cache line is shared between two writers: the fill 178-184 -> 102-118 us on two
+        // threads; one thread runs both in turn).
         fn scatter<T: Copy, U>(to: &mut [T], from: &[U], order: &[u32], f: impl Fn(&U) -> T) {
             for (v, &slot) in from.iter().zip(order) {
                 to[slot as usize] = f(v);
             }
         }
-        scatter(&mut t.entity, c.entity, &s.order, |e| *e);
-        scatter(&mut t.role, c.role, &s.order, |r| *r);
-        scatter(&mut t.level, c.level, &s.order, &lv);
-        scatter(&mut t.pos, c.pos, &s.order, &xv);
-        scatter(&mut t.vel, c.vel, &s.order, &uv);
-        scatter(&mut t.cell, &s.key, &s.order, |k| *k);
+        t.binned_at.resize(n, DVec2::ZERO);
+        let (order, key) = (&s.order, &s.key);
+        let (entity, role, level, cell, binned) = (&mut t.entity, &mut t.role, &mut t.level, &mut t.cell, &mut t.binned_at);
+        let (pos, vel) = (&mut t.pos, &mut t.vel);
+        rayon::join(
+            || {
+                scatter(pos, c.pos, order, &xv);
+                scatter(vel, c.vel, order, &uv);
+            },
+            || {
+                scatter(entity, c.entity, order, |e| *e);
+                scatter(role, c.role, order, |r| *r);
+                scatter(level, c.level, order, &lv);
+                scatter(cell, key, order, |k| *k);
+                scatter(binned, c.pos, order, &xv);
+            },
+        );
     } else {
         // Each slot gathers its entry, in parallel: `entry_of` inverts `order` (a scatter of
         // one array) first.
@@ -269,8 +295,8 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
             let q = q as usize;
             (*e, *r, *l, *x, *u, *k) = (c.entity[q], c.role[q], lv(&c.level[q]), xv(&c.pos[q]), uv(&c.vel[q]), key[q]);
         });
+        t.binned_at.clone_from(&t.pos);
     }
-    t.binned_at.clone_from(&t.pos);
     t.predicted_move_m = 0.0;
     if grid.levels.len() > 1 {
         grid.build_counts();
