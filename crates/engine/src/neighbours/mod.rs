@@ -61,30 +61,31 @@ pub fn binning_run(n: usize) -> usize {
 /// the end) and `sorted_at[k]`, entry `k`'s sorted position. Entries keep their relative order
 /// within a cell, so the result depends only on the keys and their order (deterministic
 /// whatever the thread count).
-fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>, next: &mut Vec<u32>) {
+fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>) {
     cell_start.clear();
     cell_start.resize(cells + 1, 0);
     for &k in keys {
-        cell_start[k as usize + 1] += 1;
+        cell_start[k as usize] += 1;
     }
-    // The running sum in a register: `cell_start[c + 1] += cell_start[c]` waits on the store
-    // of the element before at each cell (most of the sort's time, over tens of thousands of
-    // cells: 150 -> 60 us a sort of the paper dam break, 1 thread).
+    // Each cell's end (the running sum in a register: `cell_start[c + 1] += cell_start[c]`
+    // waits on the store of the element before at each cell, most of the sort's time over
+    // tens of thousands of cells: 150 -> 60 us a sort of the paper dam break, 1 thread).
     let mut run = 0;
-    for c in cell_start.iter_mut() {
+    for c in cell_start[..cells].iter_mut() {
         run += *c;
         *c = run;
     }
-    // Scratch kept between calls: a fresh vector of a cell count's size every step was mapped
-    // and zeroed page by page.
-    next.clear();
-    next.extend_from_slice(&cell_start[..cells]);
+    cell_start[cells] = run;
+    // The entries from the last, each to the end of its cell, which moves back by one: the
+    // last of a cell goes last (stable), and each cell's end ends at its start. (No second
+    // array of a cell count's size to copy the starts into and count up.)
     sorted_at.clear();
-    sorted_at.extend(keys.iter().map(|&k| {
-        let at = next[k as usize];
-        next[k as usize] += 1;
-        at
-    }));
+    sorted_at.resize(keys.len(), 0);
+    for (at, &k) in sorted_at.iter_mut().zip(keys).rev() {
+        let end = &mut cell_start[k as usize];
+        *end -= 1;
+        *at = *end;
+    }
 }
 
 /// Sorts `table` in place by the grid cell of each slot's current position and rebuilds the
@@ -92,7 +93,7 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
 fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut SortScratch) {
     let n = table.len();
     grid.fit(&table.level, &table.pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut table.cell, &mut scratch.coords);
-    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, &mut scratch.order, &mut scratch.next);
+    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, &mut scratch.order);
     let sorted_at = &scratch.order;
     // `order[new] = old`, to gather each array in the new order.
     let mut order = vec![0u32; n];
@@ -128,8 +129,6 @@ fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
 pub struct SortScratch {
     /// Sorted position of each entry (`counting_sort`).
     order: Vec<u32>,
-    /// Next sorted position per cell (`counting_sort`).
-    next: Vec<u32>,
     /// Lattice cell of each entry (`CellGrid::fit`).
     coords: Vec<(u32, u32)>,
     /// Entry of each sorted position (the inverse of `order`).
@@ -237,7 +236,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
 ) {
     let n = c.entity.len();
     grid.fit(c.level, c.pos, &lv, &xv, &mut s.key, &mut s.coords);
-    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order, &mut s.next);
+    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order);
     grid.builds += 1;
     t.entity.resize(n, Entity::PLACEHOLDER);
     t.role.resize(n, Role::Ghost);
@@ -245,7 +244,10 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     t.pos.resize(n, DVec2::ZERO);
     t.vel.resize(n, DVec2::ZERO);
     t.cell.resize(n, 0);
-    t.slot_of_query.clone_from(&s.order);
+    // The sort's positions are the table's query-to-slot map (the old map goes to the scratch,
+    // which the next sort overwrites).
+    std::mem::swap(&mut t.slot_of_query, &mut s.order);
+    let order = &t.slot_of_query;
     if n <= BINNING_RUN {
         // Each entry straight to its slot, one array at a time (the six scattered stores of an
         // entry together queued behind each other: 113 -> 81 us a binning of the paper dam
@@ -258,7 +260,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
             }
         }
         t.binned_at.resize(n, DVec2::ZERO);
-        let (order, key) = (&s.order, &s.key);
+        let key = &s.key;
         let (entity, role, level, cell, binned) = (&mut t.entity, &mut t.role, &mut t.level, &mut t.cell, &mut t.binned_at);
         let (pos, vel) = (&mut t.pos, &mut t.vel);
         rayon::join(
@@ -278,7 +280,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
         // Each slot gathers its entry, in parallel: `entry_of` inverts `order` (a scatter of
         // one array) first.
         s.entry_of.resize(n, 0);
-        for (q, &slot) in s.order.iter().enumerate() {
+        for (q, &slot) in order.iter().enumerate() {
             s.entry_of[slot as usize] = q as u32;
         }
         let columns = (
