@@ -39,7 +39,8 @@ pub const SKIN: f64 = 0.1;
 pub const BLOCK: usize = 256;
 
 /// Most slots per task of the binning's parallel passes (a large scene is split into runs of
-/// this many), and the size above which the table is filled by a parallel gather.
+/// this many), and the size above which the table is filled by a parallel gather on more than
+/// two threads.
 pub const BINNING_RUN: usize = 1 << 15;
 
 /// Fewest slots per task of the fit's passes: below twice this a scene is one task.
@@ -248,7 +249,11 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     // which the next sort overwrites).
     std::mem::swap(&mut t.slot_of_query, &mut s.order);
     let order = &t.slot_of_query;
-    if n <= BINNING_RUN {
+    // The scatter below uses at most two threads; the gather after it all of them. On two
+    // threads the scatter measured faster at every size (the neighbour search of the dam break
+    // at l0/2, 55,058 particles, 0.14-0.15 s against 0.20-0.22 s for 200 steps; at l0/4 and
+    // l0/8 0.32-0.33 against 0.38-0.40 s and 0.47-0.48 against 0.50-0.53 s for 100 and 30).
+    if n <= BINNING_RUN || rayon::current_num_threads() <= 2 {
         // Each entry straight to its slot, one array at a time (the six scattered stores of an
         // entry together queued behind each other: 113 -> 81 us a binning of the paper dam
         // break, one thread), the arrays in two tasks (each array written by one core, so no
@@ -369,6 +374,43 @@ mod tests {
                 assert!((t.cell[s - 1], query_index[s - 1]) < (t.cell[s], query_index[s]), "{tables} table(s), slot {s}");
             }
         }
+    }
+
+    /// Above `BINNING_RUN` slots the table is filled by the scatter in two tasks on one or two
+    /// threads and by the parallel gather on more: the same table either way (and the same as
+    /// the fit's single run on one thread).
+    #[test]
+    fn the_binning_fills_the_same_table_on_one_two_or_three_threads() {
+        let scene = Scene::from_ron(&SMALL.replace("spacing_m: 0.01,", "spacing_m: 0.0005,")).unwrap();
+        let mut sim = Simulation::new(&scene, 1).unwrap();
+        let w = sim.world_mut();
+        assert!(w.resource::<ParticleTable>().len() > BINNING_RUN);
+        // Disordered, so that the slots are not in query order.
+        for (k, mut x) in w.query::<&mut Position>().iter_mut(w).enumerate() {
+            x.0 += DVec2::new(((k * 7919) % 13) as f64 * 1e-4, ((k * 104_729) % 11) as f64 * 1e-4);
+        }
+        let tables: Vec<_> = [1, 2, 3]
+            .into_iter()
+            .map(|threads| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| w.run_system_once(bin_particles).unwrap());
+                let (t, g) = (w.resource::<ParticleTable>(), w.resource::<CellGrid>());
+                (
+                    t.entity.clone(),
+                    t.role.clone(),
+                    t.level.clone(),
+                    t.pos.clone(),
+                    t.vel.clone(),
+                    t.cell.clone(),
+                    t.binned_at.clone(),
+                    t.slot_of_query.clone(),
+                    g.cell_start.clone(),
+                )
+            })
+            .collect();
+        assert!(tables[0].7.iter().enumerate().any(|(q, &s)| q != s as usize));
+        assert!(tables[1] == tables[0], "two threads");
+        assert!(tables[2] == tables[0], "three threads");
     }
 
     #[test]
