@@ -39,10 +39,12 @@ pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &
     };
     let rows = particles.iter().map(|(e, n, p, fs, held)| (e, (n, p, fs, held)));
     if !walk_in_binning_order(slot_of_query, entity_of_query, rows, &mut restore) {
-        // Only if something changed the particle set within the step: slower but correct.
+        // Only if something changed the particle set within the step: slower but correct (a
+        // slot whose particle is gone keeps this step's values; nothing writes them back).
         for (s, e) in entity.iter().enumerate().filter(|(s, _)| !active[*s]) {
-            let (_, n, p, fs, held) = particles.get(*e).expect("every slot is a particle");
-            restore(s, (n, p, fs, held));
+            if let Ok((_, n, p, fs, held)) = particles.get(*e) {
+                restore(s, (n, p, fs, held));
+            }
         }
     }
 }
@@ -60,8 +62,9 @@ pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: R
     };
     if !walk_in_binning_order(&t.slot_of_query, &t.entity_of_query, particles.iter_mut(), store) {
         for (s, e) in t.entity.iter().enumerate().filter(|(s, _)| t.level[*s] > 0 && t.active[*s]) {
-            let (_, held) = particles.get_mut(*e).expect("every slot is a particle");
-            store(s, held);
+            if let Ok((_, held)) = particles.get_mut(*e) {
+                store(s, held);
+            }
         }
     }
 }
@@ -76,15 +79,16 @@ mod tests {
     use glam::DVec2;
 
     /// A held slot takes its own particle's number density, pressure, flag and held terms,
-    /// whether the query walks the particles binned or one was spawned since (the look-up by
-    /// slot): each particle's values are made distinct, so that a slot given another's shows.
+    /// whether the query walks the particles binned or one was spawned or despawned since (the
+    /// look-up by slot, which passes over a slot whose particle is gone, as storing does): each
+    /// particle's values are made distinct, so that a slot given another's shows.
     #[test]
     fn restore_gives_each_held_slot_its_own_particles_terms_whatever_changed_the_particle_set() {
         let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, time_stepping: PerLevel,").replace(
             "fluid: [(min_m: (0.0, 0.0), max_m: (0.1, 0.1))]",
             "levels: [(spacing_ratio: 2)], fluid: [(min_m: (0.0, 0.0), max_m: (0.06, 0.1)), (min_m: (0.06, 0.0), max_m: (0.1, 0.1), level: 1)]",
         );
-        for spawn in [false, true] {
+        for (spawn, despawn) in [(false, false), (true, false), (false, true)] {
             let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
             let w = sim.world_mut();
             w.run_system_once(crate::neighbours::bin_particles).unwrap();
@@ -97,13 +101,24 @@ mod tests {
                 // In the particles' table, after them: the query walks one item more than was binned.
                 w.spawn((ParticleBundle::at_rest(DVec2::new(0.05, 0.05), crate::components::Role::Fluid), HeldTerms::default()));
             }
+            let gone = despawn.then(|| {
+                // A coarse particle despawned after the binning: its slot keeps its values, the
+                // others are restored as before, and storing skips it.
+                let t = w.resource::<ParticleTable>();
+                let s = (0..t.len()).find(|&s| t.level[s] > 0 && t.role[s] == crate::components::Role::Fluid).unwrap();
+                let e = t.entity[s];
+                w.despawn(e);
+                e
+            });
             let len = w.resource::<ParticleTable>().len();
             w.resource_mut::<ParticleTable>().active = vec![false; len];
             w.run_system_once(restore_held_terms).unwrap();
+            w.resource_mut::<ParticleTable>().active = vec![true; len];
+            w.run_system_once(store_held_terms).unwrap();
             let t = w.resource::<ParticleTable>();
-            for s in 0..t.len() {
+            for s in (0..t.len()).filter(|&s| Some(t.entity[s]) != gone) {
                 let e = w.entity(t.entity[s]);
-                assert_eq!(t.n[s], e.get::<NumberDensity>().unwrap().0, "slot {s}, spawn {spawn}");
+                assert_eq!(t.n[s], e.get::<NumberDensity>().unwrap().0, "slot {s}, spawn {spawn}, despawn {despawn}");
                 assert_eq!(t.p[s], e.get::<Pressure>().unwrap().0);
                 assert_eq!(t.free_surface[s], e.get::<FreeSurface>().unwrap().0);
                 assert_eq!(t.grad_p[s], e.get::<HeldTerms>().unwrap().grad_p);

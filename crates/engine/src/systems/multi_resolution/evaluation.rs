@@ -419,9 +419,12 @@ pub fn gather_layouts(particles: Query<(Entity, &FictitiousLayout)>, mut table: 
     t.layout.resize(t.len(), FictitiousLayout::Square);
     let (slot_of_query, entity_of_query, entity, out) = (&t.slot_of_query, &t.entity_of_query, &t.entity, &mut t.layout);
     if !walk_in_binning_order(slot_of_query, entity_of_query, particles.iter().map(|(e, l)| (e, *l)), |s, l| out[s] = l) {
-        // Only if something changed the particle set within the step: slower but correct.
+        // Only if something changed the particle set within the step: slower but correct (a
+        // slot whose particle is gone keeps the default layout; nothing writes it back).
         for (s, e) in entity.iter().enumerate() {
-            out[s] = *particles.get(*e).expect("every slot is a particle").1;
+            if let Ok((_, l)) = particles.get(*e) {
+                out[s] = *l;
+            }
         }
     }
 }

@@ -134,6 +134,14 @@ mod tests {
         let t = world.resource::<ParticleTable>();
         assert_eq!(t.layout.len(), t.len());
         assert!((0..t.len()).all(|i| t.layout[i] == of[&t.entity[i]]));
+        // A particle despawned after the binning (a plugin's system, say): the look-up by slot
+        // passes over its slot instead of failing.
+        let gone = t.entity[t.len() / 2];
+        world.run_system_once(crate::neighbours::bin_particles).unwrap();
+        world.despawn(gone);
+        world.run_system_once(gather_layouts).unwrap();
+        let t = world.resource::<ParticleTable>();
+        assert!((0..t.len()).filter(|&i| t.entity[i] != gone).all(|i| t.layout[i] == of[&t.entity[i]]));
         let bad =
             Scene::from_ron(&crate::scene::tests_support::SMALL.replace("end_time_s", "levels: [(spacing_ratio: 2, layout: Hexagonal)], end_time_s"));
         assert!(bad.unwrap_err().to_string().contains("Hexagonal"));
