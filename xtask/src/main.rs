@@ -32,9 +32,10 @@
 //! - `screenshots [--until S]`: the Rerun viewer and ParaView on the paper dam break at t = S,
 //!   as PNG files in docs/images/ (the README's pictures).
 //! - `stress`: the hard cases (long still water, dam break to 1.5 s, MR variants, landslide).
-//! - `pressure [--only still|dam]`: the pressure quality (issue 16): still-water profile against
-//!   hydrostatics, the dam break's wall sensor (noise ratio, peak) and its interior particles
-//!   with zero pressure at 0.3 s.
+//! - `pressure [--only still|dam|impact] [--model paper|continuity] [--set PATH=VALUE ...]
+//!   [--members K]`: the pressure quality (issue 16): still-water profile against hydrostatics,
+//!   the dam break's wall sensor (noise ratio, peak) and its interior particles with zero
+//!   pressure at 0.3 s, the impact case against Buchner (2002); `K` round-off members of each.
 //! - `diag TOOL ARGS`: the engine developers' debugging aids (`state_hash`, `run_for`,
 //!   `split_census`, ...; src/diag/mod.rs lists them).
 
@@ -101,7 +102,7 @@ fn main() -> ExitCode {
         Some("stress") => stress::run(&args[1..]),
         Some("diag") => diag::run(&args[1..]),
         Some("pressure") => pressure::run(&args[1..]),
-        _ => Err("usage: cargo xtask <bench [--steps N] [--rounds R] | bench --scale [--steps N] | bench --whole [--rounds N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam] | diag TOOL ARGS>"
+        _ => Err("usage: cargo xtask <bench [--steps N] [--rounds R] | bench --scale [--steps N] | bench --whole [--rounds N] | bench-kernel [--repeat N] [--mr] | bench-mr [--repeat N] [--only TEXT] | validate [--only continuity] [--set PATH=VALUE] | choices | landslide | extended-tank [--factors 2,10] [--chart-only] | rerun-overhead | report | screenshots [--until S] | stress | pressure [--only still|dam|impact] [--model paper|continuity] [--set PATH=VALUE] [--members K] | diag TOOL ARGS>"
             .to_string()),
     };
     match result {

@@ -4,7 +4,8 @@
 //! (`paper`: the number-density pressure of Eq. 7) and with the continuity density
 //! ([`CONTINUITY`]: the scene overrides that switch it on), side by side.
 //!
-//! `--members K` (default 1) runs the still water and the dam break `K` times: member 0 the
+//! `--members K` (default 1) runs every case (the still water, the dam break and the impact)
+//! `K` times: member 0 the
 //! scene as it is, member `m` the same particles spawned in another order (the largest fluid
 //! block cut in two at the lattice line nearest `m / K` of its width, [`member`]), so that the
 //! same sums are taken in another order: the runs differ by round-off alone, which these
@@ -122,7 +123,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         dam_break(&sets, &models, write, members)?;
     }
     if only.is_none() || only == Some("impact") {
-        impact(&sets, &models, write)?;
+        impact(&sets, &models, write, members)?;
     }
     Ok(())
 }
@@ -432,7 +433,7 @@ fn interior_pressure(rows: &[ParticleRow], l0: f64) -> Interior {
     out
 }
 
-fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String> {
+fn impact(sets: &[Override], models: &[Model], write: bool, members: usize) -> Result<(), String> {
     let root = crate::root();
     let data: Vec<Vec<(f64, f64)>> = (1..=2)
         .map(|k| {
@@ -443,12 +444,34 @@ fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String
     let mut lines = Vec::new();
     let mut csv = String::from("model,T,p1_over_rho_g_h,p2_over_rho_g_h\n");
     for &model in models {
-        let (series, medians) = impact_run(model, sets, &data)?;
-        for (a, b) in series[0].iter().zip(&series[1]) {
-            let _ = writeln!(csv, "{},{},{},{}", model.name(), a.0, a.1, b.1);
+        let mut figures = Vec::new();
+        for m in 0..members {
+            let run = impact_run(model, sets, &data, m, members)?;
+            figures.push(run.figures);
+            if m > 0 {
+                continue;
+            }
+            for (a, b) in run.series[0].iter().zip(&run.series[1]) {
+                let _ = writeln!(csv, "{},{},{},{}", model.name(), a.0, a.1, b.1);
+            }
+            for (k, med) in run.medians.into_iter().enumerate() {
+                lines.push((format!("P{}, {}, 5 ms median", k + 1, model.name()), med));
+            }
         }
-        for (k, med) in medians.into_iter().enumerate() {
-            lines.push((format!("P{}, {}, 5 ms median", k + 1, model.name()), med));
+        if members > 1 {
+            let col = |k: usize, digits: usize| spread(&figures.iter().map(|f| f[k]).collect::<Vec<f64>>(), digits, "");
+            for (s, name) in ["P1", "P2"].iter().enumerate() {
+                let at = 5 * s;
+                println!(
+                    "dam break on a wall, model {}, {name} over {members} members: 5 ms median first peak {}, later peak {}; RMS of the median {}; noise ratio {}; raw first peak {}",
+                    model.name(),
+                    col(at + 1, 3),
+                    col(at + 2, 3),
+                    col(at + 3, 3),
+                    col(at + 4, 2),
+                    col(at, 3)
+                );
+            }
         }
     }
     if !write {
@@ -472,11 +495,21 @@ fn impact(sets: &[Override], models: &[Model], write: bool) -> Result<(), String
 /// A sampled series, `(time, value)`.
 type Series = Vec<(f64, f64)>;
 
-/// One run of the impact case with `model`, printing its figures against `data` (P1, P2):
-/// the sensors' series `(T, P / rho g H)` and their 5 ms moving medians, `(T, median)`.
-fn impact_run(model: Model, sets: &[Override], data: &[Series]) -> Result<(Vec<Series>, Vec<Series>), String> {
+/// One run of the impact case: the sensors' series `(T, P / rho g H)` (P1, P2), their 5 ms
+/// moving medians `(T, median)`, and per sensor the figures `[raw first peak, median first
+/// peak, median later peak, RMS of the median against the data, noise ratio]`, P1's then P2's.
+struct ImpactRun {
+    series: Vec<Series>,
+    medians: Vec<Series>,
+    figures: [f64; 10],
+}
+
+/// One run of the impact case with `model`, member `m` of `members`, printing its figures
+/// against `data` (P1, P2).
+fn impact_run(model: Model, sets: &[Override], data: &[Series], m: usize, members: usize) -> Result<ImpactRun, String> {
     // Shorter than any time step: a sample every step.
     let scene = load("dam_break_impact.ron", model, sets, &[("output.every_s", "1e-7")])?;
+    let scene = member(&scene, m, members);
     let height = scene.fluid_top_m();
     let time_scale = (G / height).sqrt();
     let probes: Vec<usize> = ["p1", "p2"].iter().map(|n| scene.probes.iter().position(|p| p.name() == *n).expect("the scene's sensors")).collect();
@@ -495,8 +528,9 @@ fn impact_run(model: Model, sets: &[Override], data: &[Series]) -> Result<(Vec<S
     }
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "dam break on a wall, model {} (Zhou et al. 1999 / Buchner 2002; {} particles, l0 = H/{:.0}, {} steps to T = {:.2} in {wall:.0} s), pressure in rho g H = {rho_g_h:.0} Pa",
+        "dam break on a wall, model {}{} (Zhou et al. 1999 / Buchner 2002; {} particles, l0 = H/{:.0}, {} steps to T = {:.2} in {wall:.0} s), pressure in rho g H = {rho_g_h:.0} Pa",
         model.name(),
+        if members > 1 { format!(", member {m}") } else { String::new() },
         sim.counts().total(),
         height / sim.params().l0,
         sim.steps(),
@@ -512,7 +546,7 @@ fn impact_run(model: Model, sets: &[Override], data: &[Series]) -> Result<(Vec<S
         "RMS of median",
         "noise ratio"
     );
-    let mut medians = Vec::new();
+    let (mut medians, mut figures) = (Vec::new(), [0.0; 10]);
     for (k, name) in ["P1", "P2"].iter().enumerate() {
         let (data, s) = (&data[k], &series[k]);
         // The moving median over 5 ms of simulated time, in T.
@@ -533,7 +567,8 @@ fn impact_run(model: Model, sets: &[Override], data: &[Series]) -> Result<(Vec<S
             "{name:>7} {:>14.3} ({:>5.2}) {:>15.3} / {:<8.3} {:>14.3} ({:>5.2}) {:>13.3} / {:<8.3} {rms:>16.3} {ratio:>12.2}",
             e1.1, e1.0, r1.1, m1.1, e2.1, e2.0, r2.1, m2.1
         );
+        figures[5 * k..5 * k + 5].copy_from_slice(&[r1.1, m1.1, m2.1, rms, ratio]);
         medians.push(med);
     }
-    Ok((series, medians))
+    Ok(ImpactRun { series, medians, figures })
 }
