@@ -404,9 +404,9 @@ mod tests {
 
     #[test]
     fn the_fit_gives_each_level_the_window_of_its_own_cells_on_both_paths() {
-        // Below and above `BINNING_RUN` (on the test's pool of two or more threads, several runs
-        // either way, in parallel with their extremes merged): every level's window is exactly the box of its slots' lattice cells, and
-        // every key is the slot's cell in that window.
+        // Below and above `BINNING_RUN` (in runs merged in parallel wherever the test's pool
+        // has two or more threads, as on CI): every level's window is exactly the box of its
+        // slots' lattice cells, and every key is the slot's cell in that window.
         let domain = Domain {
             min: DVec2::ZERO,
             max: DVec2::new(1.0, 0.5),

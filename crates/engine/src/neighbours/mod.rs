@@ -128,7 +128,8 @@ fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
 /// Scratch buffers of the binning (component-query order).
 #[derive(Resource, Default)]
 pub struct SortScratch {
-    /// Sorted position of each entry (`counting_sort`).
+    /// Sorted position of each entry (`counting_sort`); after a binning, the table's previous
+    /// query-to-slot map (swapped out), which the next sort overwrites.
     order: Vec<u32>,
     /// Lattice cell of each entry (`CellGrid::fit`).
     coords: Vec<(u32, u32)>,
@@ -257,7 +258,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
         // Each entry straight to its slot, one array at a time (the six scattered stores of an
         // entry together queued behind each other: 113 -> 81 us a binning of the paper dam
         // break, one thread), the arrays in two tasks (each array written by one core, so no
-        // cache line is shared between two writers: the fill 178-184 -> 102-118 us on two
+        // cache line is shared between two writers: the fill 178-201 -> 102-118 us on two
         // threads; one thread runs both in turn).
         fn scatter<T: Copy, U>(to: &mut [T], from: &[U], order: &[u32], f: impl Fn(&U) -> T) {
             for (v, &slot) in from.iter().zip(order) {
