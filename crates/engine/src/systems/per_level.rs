@@ -113,8 +113,6 @@ mod tests {
             let len = w.resource::<ParticleTable>().len();
             w.resource_mut::<ParticleTable>().active = vec![false; len];
             w.run_system_once(restore_held_terms).unwrap();
-            w.resource_mut::<ParticleTable>().active = vec![true; len];
-            w.run_system_once(store_held_terms).unwrap();
             let t = w.resource::<ParticleTable>();
             for s in (0..t.len()).filter(|&s| Some(t.entity[s]) != gone) {
                 let e = w.entity(t.entity[s]);
@@ -122,6 +120,20 @@ mod tests {
                 assert_eq!(t.p[s], e.get::<Pressure>().unwrap().0);
                 assert_eq!(t.free_surface[s], e.get::<FreeSurface>().unwrap().0);
                 assert_eq!(t.grad_p[s], e.get::<HeldTerms>().unwrap().grad_p);
+            }
+            // Storing: every coarse slot evaluated, with a gradient of its own (distinct from
+            // the one restored), goes to its particle's held terms, the gone one passed over.
+            {
+                let mut t = w.resource_mut::<ParticleTable>();
+                t.active = vec![true; len];
+                for s in 0..len {
+                    t.grad_p[s] = DVec2::new(-7.0 * s as f64, 0.5);
+                }
+            }
+            w.run_system_once(store_held_terms).unwrap();
+            let t = w.resource::<ParticleTable>();
+            for s in (0..t.len()).filter(|&s| t.level[s] > 0 && Some(t.entity[s]) != gone) {
+                assert_eq!(w.entity(t.entity[s]).get::<HeldTerms>().unwrap().grad_p, t.grad_p[s], "slot {s}, spawn {spawn}, despawn {despawn}");
             }
         }
     }
