@@ -38,8 +38,10 @@ fn python() -> &'static Path {
         if !ready.exists() {
             let ok = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 is needed for the read-back tests");
             assert!(ok.success(), "python3 -m venv failed");
-            let ok = Command::new(&py).args(["-m", "pip", "install", "--quiet", RERUN_SDK, "vtk"]).status().unwrap();
-            assert!(ok.success(), "pip install {RERUN_SDK} vtk failed");
+            // No wheel cache: the two wheels are some hundred megabytes, and a copy of each in
+            // pip's cache only doubles what the disk must hold (a CI run once failed on it).
+            let ok = Command::new(&py).args(["-m", "pip", "install", "--quiet", "--no-cache-dir", RERUN_SDK, "vtk"]).status().unwrap();
+            assert!(ok.success(), "pip install {RERUN_SDK} vtk failed (PyPI reachable? disk space for the venv under target/?)");
             std::fs::write(&ready, "").unwrap();
         }
         py
