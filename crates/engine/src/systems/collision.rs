@@ -19,9 +19,10 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-/// Per-slot velocity change, reused between steps.
+/// The step's velocity changes, one list per block of the pair list: the slots that collide,
+/// each with its change (most slots change nothing), reused between steps.
 #[derive(Resource, Default)]
-pub struct CollisionScratch(Vec<DVec2>);
+pub struct CollisionScratch(Vec<Vec<(u32, DVec2)>>);
 
 /// Applies the collision model to fluid particles.
 pub fn collision_model(
@@ -34,16 +35,19 @@ pub fn collision_model(
     let Some(c) = params.collision else { return };
     let p = *params;
     let t = &mut *table;
-    let du = &mut scratch.0;
+    let changes = &mut scratch.0;
     let drift = drift(t);
     let least = (p.levels == 1).then(|| least_weight(&p, c.distance_ratio, drift));
     let nearest = (p.levels > 1).then(|| nearest_bound(&p, c.distance_ratio, drift));
-    velocity_changes(&p, c, &pairs, t, least, nearest, du);
+    velocity_changes(&p, c, &pairs, t, least, nearest, changes);
+    // Only the slots that collide, a few in a thousand: in one loop here rather than a
+    // parallel pass over every slot adding zeros.
     let dt = clock.dt;
-    t.vel.par_iter_mut().zip(t.pos.par_iter_mut()).zip(du.par_iter()).for_each(|((u, x), d)| {
-        *u += *d;
-        *x += *d * dt;
-    });
+    for &(i, d) in changes.iter().flatten() {
+        let i = i as usize;
+        t.vel[i] += d;
+        t.pos[i] += d * dt;
+    }
 }
 
 /// How far any slot can have moved since the pair list took its distances, m: the
@@ -86,8 +90,9 @@ pub(crate) fn collision_distance(si: f64, sj: f64, distance_ratio: f64) -> f64 {
     0.5 * (si + sj) - (1.0 - distance_ratio) * si.min(sj)
 }
 
-/// Each fluid slot's velocity change by the collisions, into `du`, from the velocities before
-/// any. With `least` (one level, [`least_weight`]) the pairs of a smaller weight are left out
+/// Each fluid slot's velocity change by the collisions, from the velocities before any, into
+/// `changes`: one list per block of `pairs`, the slots of the block whose change is not zero,
+/// in slot order, with the change. With `least` (one level, [`least_weight`]) the pairs of a smaller weight are left out
 /// on the weight alone, read in order without looking their particles up (most pairs), and a
 /// slot whose heaviest pair ([`crate::neighbours::PairBlock::w_max`]) is lighter is skipped
 /// without reading its pairs (most slots); the rest take the same test in the same order, so
@@ -103,14 +108,14 @@ fn velocity_changes(
     t: &ParticleTable,
     least: Option<f64>,
     nearest: Option<f64>,
-    du: &mut Vec<DVec2>,
+    changes: &mut Vec<Vec<(u32, DVec2)>>,
 ) {
-    du.resize(t.len(), DVec2::ZERO);
+    changes.resize_with(pairs.blocks.len(), Vec::new);
     let (pos, vel, role, level) = (&t.pos, &t.vel, &t.role, &t.level);
-    du.par_chunks_mut(BLOCK).zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
-        for (k, d) in out.iter_mut().enumerate() {
+    changes.par_iter_mut().zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
+        out.clear();
+        for k in 0..BLOCK.min(t.len() - blk.first) {
             let i = blk.first + k;
-            *d = DVec2::ZERO;
             if role[i] != Role::Fluid {
                 continue;
             }
@@ -124,6 +129,7 @@ fn velocity_changes(
             }
             let si = p.spacing(level[i]);
             let (js, ws) = blk.of(k);
+            let mut d = DVec2::ZERO;
             for (&j, &w) in js.iter().zip(ws) {
                 if least.is_some_and(|least| w < least) {
                     continue;
@@ -141,9 +147,12 @@ fn velocity_changes(
                     let approach = (vel[i] - vel[j]).dot(r);
                     if approach > 0.0 {
                         let share = if role[j] == Role::Fluid { sj * sj / (si * si + sj * sj) } else { 1.0 };
-                        *d -= r * ((1.0 + c.restitution) * share * approach / r2);
+                        d -= r * ((1.0 + c.restitution) * share * approach / r2);
                     }
                 }
+            }
+            if d != DVec2::ZERO {
+                out.push((i as u32, d));
             }
         }
     });
@@ -174,9 +183,14 @@ mod tests {
         (p, p.collision.unwrap(), pairs, t)
     }
 
-    /// The bits of every velocity change, to compare two results exactly.
-    fn bits(du: &[DVec2]) -> Vec<[u64; 2]> {
-        du.iter().map(|d| d.to_array().map(f64::to_bits)).collect()
+    /// The bits of every velocity change with its slot, to compare two results exactly.
+    fn bits(changes: &[Vec<(u32, DVec2)>]) -> Vec<(u32, [u64; 2])> {
+        changes.iter().flatten().map(|(i, d)| (*i, d.to_array().map(f64::to_bits))).collect()
+    }
+
+    /// Slot `i`'s velocity change (zero if it has none).
+    fn change_of(changes: &[Vec<(u32, DVec2)>], i: usize) -> DVec2 {
+        changes.iter().flatten().find(|(s, _)| *s as usize == i).map_or(DVec2::ZERO, |(_, d)| *d)
     }
 
     #[test]
@@ -219,7 +233,7 @@ mod tests {
         let least = least_weight(&p, c.distance_ratio, drift(&t));
         assert!(wij >= least, "the moved slot's pair is kept");
         velocity_changes(&p, c, &pairs, &t, Some(least), None, &mut filtered);
-        assert!(all[i].length() > 0.0, "the moved slot collides");
+        assert!(change_of(&all, i).length() > 0.0, "the moved slot collides");
         assert_eq!(bits(&all), bits(&filtered));
     }
 
@@ -270,7 +284,7 @@ mod tests {
         let bound = nearest_bound(&p, c.distance_ratio, drift(&t));
         assert!(near(i) <= bound, "the moved slot is not skipped");
         velocity_changes(&p, c, &pairs, &t, None, Some(bound), &mut filtered);
-        assert!(all[i].length() > 0.0, "the moved slot collides");
+        assert!(change_of(&all, i).length() > 0.0, "the moved slot collides");
         assert_eq!(bits(&all), bits(&filtered));
     }
 }
