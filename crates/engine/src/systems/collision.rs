@@ -193,6 +193,53 @@ mod tests {
         changes.iter().flatten().find(|(s, _)| *s as usize == i).map_or(DVec2::ZERO, |(_, d)| *d)
     }
 
+    /// The system applies each listed change to its slot's velocity, and `dt` times it to its
+    /// position, and leaves every other slot as it was (bit for bit).
+    #[test]
+    fn the_changes_go_to_their_slots_and_no_other() {
+        use bevy_ecs::system::RunSystemOnce;
+        let mut sim = Simulation::new(&Scene::from_ron(&with_collisions(SMALL)).unwrap(), 1).unwrap();
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        let (p, dt) = (sim.params(), sim.dt());
+        let w = sim.world_mut();
+        // A fluid slot brought to 0.3 l0 of a fluid neighbour and coming at it, so that it collides.
+        let before = {
+            let pairs = w.resource::<PairList>();
+            let (i, j) = {
+                let t = w.resource::<ParticleTable>();
+                (0..t.len())
+                    .filter(|&i| t.role[i] == Role::Fluid)
+                    .find_map(|i| pairs.of(i).0.iter().find(|j| t.role[**j as usize] == Role::Fluid).map(|j| (i, *j as usize)))
+                    .unwrap()
+            };
+            let mut t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
+            let away = (t.pos[i] - t.pos[j]).normalize();
+            t.pos[i] = t.pos[j] + away * 0.3 * p.l0;
+            t.vel[i] = t.vel[j] - away;
+            let before = (t.pos.clone(), t.vel.clone());
+            *w.resource_mut::<ParticleTable>() = t;
+            before
+        };
+        let expected = {
+            let (pairs, t) = (w.resource::<PairList>(), w.resource::<ParticleTable>());
+            let c = p.collision.unwrap();
+            let mut changes = Vec::new();
+            velocity_changes(&p, c, pairs, t, Some(least_weight(&p, c.distance_ratio, drift(t))), None, &mut changes);
+            changes
+        };
+        assert!(expected.iter().flatten().next().is_some(), "a slot collides");
+        w.run_system_once(collision_model).unwrap();
+        let t = w.resource::<ParticleTable>();
+        for s in 0..t.len() {
+            let d = change_of(&expected, s);
+            let (x, u) = if d == DVec2::ZERO { (before.0[s], before.1[s]) } else { (before.0[s] + d * dt, before.1[s] + d) };
+            assert_eq!(t.vel[s].to_array().map(f64::to_bits), u.to_array().map(f64::to_bits), "slot {s}");
+            assert_eq!(t.pos[s].to_array().map(f64::to_bits), x.to_array().map(f64::to_bits), "slot {s}");
+        }
+    }
+
     #[test]
     fn the_weight_prefilter_changes_nothing_even_for_a_particle_moved_since_the_pair_list() {
         let (p, c, pairs, mut t) = after_five_steps(&with_collisions(SMALL));
