@@ -55,10 +55,45 @@ const CRC64_TABLE: [u64; 256] = {
     table
 };
 
-/// CRC-64/XZ of `bytes` (check value of `b"123456789"`: `0x995DC9BBDF1939FA`).
+/// The tables of the update by eight bytes at a time ("slicing by 8"): `CRC64_SLICES[k][b]` is
+/// the byte-wise table's update of byte `b` followed by `k` zero bytes, so that eight table
+/// look-ups, independent of each other, advance the CRC by a word.
+const CRC64_SLICES: [[u64; 256]; 8] = {
+    let mut t = [[0u64; 256]; 8];
+    t[0] = CRC64_TABLE;
+    let mut k = 1;
+    while k < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = t[k - 1][i];
+            t[k][i] = (prev >> 8) ^ CRC64_TABLE[(prev & 0xFF) as usize];
+            i += 1;
+        }
+        k += 1;
+    }
+    t
+};
+
+/// CRC-64/XZ of `bytes` (check value of `b"123456789"`: `0x995DC9BBDF1939FA`): eight bytes at a
+/// time, then the rest byte by byte, the same value as the byte-wise update alone (which is a
+/// chain of dependent look-ups: about a millisecond for the paper dam break's 751 kB, which a
+/// run checksums at every in-memory snapshot, every 200 steps).
 fn crc64(bytes: &[u8]) -> u64 {
     let mut c = !0u64;
-    for &b in bytes {
+    let mut words = bytes.chunks_exact(8);
+    let t = &CRC64_SLICES;
+    for w in &mut words {
+        let x = c ^ u64::from_le_bytes(w.try_into().unwrap());
+        c = t[7][(x & 0xFF) as usize]
+            ^ t[6][((x >> 8) & 0xFF) as usize]
+            ^ t[5][((x >> 16) & 0xFF) as usize]
+            ^ t[4][((x >> 24) & 0xFF) as usize]
+            ^ t[3][((x >> 32) & 0xFF) as usize]
+            ^ t[2][((x >> 40) & 0xFF) as usize]
+            ^ t[1][((x >> 48) & 0xFF) as usize]
+            ^ t[0][(x >> 56) as usize];
+    }
+    for &b in words.remainder() {
         c = CRC64_TABLE[((c ^ b as u64) & 0xFF) as usize] ^ (c >> 8);
     }
     !c
@@ -109,15 +144,23 @@ impl Simulation {
         for ch in &probes.channels {
             out.extend_from_slice(&(ch.next_profile as u64).to_le_bytes());
         }
-        let rows = self.particle_rows();
-        out.extend_from_slice(&(rows.len() as u64).to_le_bytes());
-        for r in rows {
-            for v in [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure, r.number_density] {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
-            out.extend_from_slice(&[u8::from(r.free_surface), r.level, r.role.code()]);
-        }
+        // The particles straight from the components, in `particle_rows`'s order (the same
+        // query), one 51-byte record each.
         let world = self.world_mut();
+        let mut q = world.query::<(&Position, &Velocity, &Pressure, &NumberDensity, &FreeSurface, &Level, &Role)>();
+        let count_at = out.len();
+        out.extend_from_slice(&0u64.to_le_bytes());
+        let mut count = 0u64;
+        for (x, u, p, n, fs, l, r) in q.iter(world) {
+            let mut record = [0u8; 51];
+            for (k, v) in [x.0.x, x.0.y, u.0.x, u.0.y, p.0, n.0].into_iter().enumerate() {
+                record[8 * k..8 * k + 8].copy_from_slice(&v.to_le_bytes());
+            }
+            record[48..].copy_from_slice(&[u8::from(fs.0), l.0, r.code()]);
+            out.extend_from_slice(&record);
+            count += 1;
+        }
+        out[count_at..count_at + 8].copy_from_slice(&count.to_le_bytes());
         for h in world.query::<&HeldTerms>().iter(world) {
             let c = h.correction;
             for v in [h.grad_p.x, h.grad_p.y, c.x_axis.x, c.x_axis.y, c.y_axis.x, c.y_axis.y] {
@@ -296,6 +339,13 @@ mod tests {
         // The standard check value of CRC-64/XZ.
         assert_eq!(crc64(b"123456789"), 0x995D_C9BB_DF19_39FA);
         assert_eq!(crc64(b""), 0);
+        // The eight-byte update gives the byte-wise update's value at every length (whole
+        // words, a remainder, both) and for any contents.
+        let bytewise = |bytes: &[u8]| !bytes.iter().fold(!0u64, |c, &b| CRC64_TABLE[((c ^ b as u64) & 0xFF) as usize] ^ (c >> 8));
+        let data: Vec<u8> = (0u64..200).map(|k| (k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8).collect();
+        for len in 0..data.len() {
+            assert_eq!(crc64(&data[..len]), bytewise(&data[..len]), "{len} bytes");
+        }
     }
 
     #[test]
