@@ -92,11 +92,12 @@ pub(crate) fn collision_distance(si: f64, sj: f64, distance_ratio: f64) -> f64 {
 
 /// Each fluid slot's velocity change by the collisions, from the velocities before any, into
 /// `changes`: one list per block of `pairs`, the slots of the block whose change is not zero,
-/// in slot order, with the change. With `least` (one level, [`least_weight`]) the pairs of a smaller weight are left out
-/// on the weight alone, read in order without looking their particles up (most pairs), and a
-/// slot whose heaviest pair ([`crate::neighbours::PairBlock::w_max`]) is lighter is skipped
-/// without reading its pairs (most slots); the rest take the same test in the same order, so
-/// the result is bitwise the one without it.
+/// in slot order, with the change. With `least` (one level, [`least_weight`]) the pairs of a
+/// smaller weight are left out on the weight alone, read in order without looking their
+/// particles up (most pairs), and a slot whose heaviest pair
+/// ([`crate::neighbours::PairBlock::w_max`]) is lighter is skipped without reading its pairs
+/// (most slots); the rest take the same test in the same order, so the result is bitwise the
+/// one without it.
 /// Between levels the weights are sums over fictitious particles; with `nearest`
 /// ([`nearest_bound`]) a slot none of whose pairs was nearer than that when the pair list was
 /// made ([`crate::neighbours::PairBlock::near_min`]) is skipped (most slots), and the rest
