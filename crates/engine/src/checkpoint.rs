@@ -144,8 +144,8 @@ impl Simulation {
         for ch in &probes.channels {
             out.extend_from_slice(&(ch.next_profile as u64).to_le_bytes());
         }
-        // The particles straight from the components, in `particle_rows`'s order (the same
-        // query), one 51-byte record each.
+        // The particles straight from the components, one 51-byte record each, in the query
+        // order that `resume` writes them back in (as the held terms and densities below).
         let world = self.world_mut();
         let mut q = world.query::<(&Position, &Velocity, &Pressure, &NumberDensity, &FreeSurface, &Level, &Role)>();
         let count_at = out.len();
