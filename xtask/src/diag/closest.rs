@@ -4,10 +4,9 @@ use mrmps_engine::{
     Simulation,
     components::Role,
     neighbours::{PairList, ParticleTable},
-    scene::Scene,
 };
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let until: f64 = args[2].parse().unwrap();
     let every: u64 = args.get(3).map_or(200, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, 2).unwrap();

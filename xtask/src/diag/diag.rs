@@ -1,7 +1,7 @@
 //! Prints the health numbers of a scene every N steps (a debugging aid).
-use mrmps_engine::{Simulation, scene::Scene};
+use mrmps_engine::Simulation;
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap();
+    let scene = super::scene(&args[1]);
     let until: f64 = args[2].parse().unwrap();
     let every: u64 = args.get(3).map_or(500, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, 2).unwrap();

@@ -1,8 +1,8 @@
 //! Prints the fastest fluid particles of a scene at a time (a debugging aid):
 //! `fastest SCENE TIME [COUNT]`.
-use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene};
+use mrmps_engine::{Simulation, neighbours::ParticleTable};
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let until: f64 = args[2].parse().unwrap();
     let count: usize = args.get(3).map_or(15, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, 2).unwrap();

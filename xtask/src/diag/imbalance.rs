@@ -1,9 +1,9 @@
 //! Imposes the hydrostatic pressure on a scene's initial state and prints the largest
 //! imbalance |-grad P / rho + g| / g per level near each height band (a debugging aid).
 use bevy_ecs::system::RunSystemOnce;
-use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene, systems::multi_resolution::pressure_gradient_mr};
+use mrmps_engine::{Simulation, neighbours::ParticleTable, systems::multi_resolution::pressure_gradient_mr};
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let depth = scene.fluid_top_m();
     let mut sim = Simulation::new(&scene, 1).unwrap();
     let p = sim.params();

@@ -7,17 +7,17 @@
 //! of the row from its lattice columns in spacings (0 on the lattice, +-0.5 for rows staggered
 //! by half a spacing). Rows next to the bottom, the surface or another level read low by
 //! construction (their other neighbours are left out).
+use mrmps_engine::Simulation;
 use mrmps_engine::components::Role;
 use mrmps_engine::kernel::weight;
 use mrmps_engine::neighbours::ParticleTable;
-use mrmps_engine::{Simulation, scene::Scene};
 
 pub fn main(args: &[String]) {
     if args.len() != 4 {
         eprintln!("usage: lattice_gain SCENE TIME LEVEL");
         std::process::exit(2);
     }
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let until: f64 = args[2].parse().expect("TIME in seconds");
     let level: u8 = args[3].parse().expect("LEVEL, 0 for the finest");
     let mut sim = Simulation::new(&scene, 2).unwrap_or_else(|e| panic!("{e}"));

@@ -3,10 +3,11 @@
 //! learning examples (crates/example-plugins/examples). `args[0]` is the tool's name, its
 //! arguments follow, as a program's would. They print what they measure and panic on bad
 //! input: tools for the engine's developers, not the user's interface (that is `mrmps`).
+//! Every tool's SCENE is a scene file or `tank:FACTOR:VARIANT`, a configuration of `cargo
+//! xtask extended-tank` ([`scene`]).
 //!
 //! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
-//! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps (SCENE
-//!   `tank:FACTOR:VARIANT`: a configuration of `cargo xtask extended-tank`)
+//! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps
 //! - `pair_stats SCENE T1,T2,...`: pairs per particle and the query order's scatter over a run
 //! - `near SCENE X Y T0 T1 [PATH=VALUE ...]`: the fluid particles within `re` of a point every
 //!   step (or, with T0 < 0, the pressure probe's sum and weights there every step)
@@ -73,4 +74,14 @@ pub fn run(args: &[String]) -> Result<(), String> {
         _ => return Err(format!("usage: cargo xtask diag <{}> ARGS (each tool's arguments: xtask/src/diag/TOOL.rs)", TOOLS.join(" | "))),
     }
     Ok(())
+}
+
+/// The scene of a tool's SCENE argument: a scene file, or `tank:FACTOR:VARIANT`, a
+/// configuration of `cargo xtask extended-tank` (VARIANT `sr` or an index into its variants).
+fn scene(arg: &str) -> mrmps_engine::scene::Scene {
+    match arg.strip_prefix("tank:").and_then(|spec| spec.split_once(':')) {
+        Some((factor, k)) => crate::extended_tank::study_scene(factor.parse().expect("tank:FACTOR:VARIANT"), k),
+        None => mrmps_engine::scene::Scene::load(arg.as_ref()).map_err(|e| e.to_string()),
+    }
+    .unwrap_or_else(|e| panic!("{e}"))
 }

@@ -3,10 +3,10 @@
 //! far apart in the cell-sorted table two particles of consecutive query order are, on
 //! average (1 when the query order is the cell order; the copies between the ECS and the
 //! table read and write more scattered memory as it grows).
+use mrmps_engine::Simulation;
 use mrmps_engine::neighbours::{PairList, ParticleTable};
-use mrmps_engine::{Simulation, scene::Scene};
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     // The times as one list (`0.1,0.2`) or several arguments (`0.1 0.2`, once silently cut to
     // the first).
     let times: Vec<f64> = args[2..].iter().flat_map(|a| a.split(',')).map(|t| t.parse().expect("times in s, comma- or space-separated")).collect();

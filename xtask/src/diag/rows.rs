@@ -1,8 +1,8 @@
 //! Prints mean and max |u| of fluid rows by height at a time (a debugging aid):
 //! `rows SCENE TIME`.
-use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene};
+use mrmps_engine::{Simulation, neighbours::ParticleTable};
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let until: f64 = args[2].parse().unwrap();
     let mut sim = Simulation::new(&scene, 2).unwrap();
     while sim.time() < until {

@@ -1,14 +1,10 @@
 //! Runs a scene for a number of steps and prints the per-stage seconds (a profiling aid):
 //! `run_for SCENE STEPS [THREADS] [FROM_S]`, timing the steps after the first FROM_S seconds
 //! of simulated time (default 0: from the start). SCENE `tank:FACTOR:VARIANT` is a
-//! configuration of `cargo xtask extended-tank` (VARIANT `sr` or 0-3).
-use mrmps_engine::{Simulation, scene::Scene};
+//! configuration of `cargo xtask extended-tank` (VARIANT `sr` or 0-3; every tool takes it).
+use mrmps_engine::Simulation;
 pub fn main(args: &[String]) {
-    let scene = match args[1].strip_prefix("tank:").and_then(|spec| spec.split_once(':')) {
-        Some((factor, k)) => crate::extended_tank::study_scene(factor.parse().expect("tank:FACTOR:VARIANT"), k),
-        None => Scene::load(args[1].as_ref()).map_err(|e| e.to_string()),
-    }
-    .unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let steps: u64 = args[2].parse().unwrap();
     let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());
     let from_s: f64 = args.get(4).map_or(0.0, |s| s.parse().unwrap());

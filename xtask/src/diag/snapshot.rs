@@ -1,10 +1,10 @@
 //! Writes the particles of a scene at given times as CSV (a debugging aid):
 //! `snapshot SCENE OUT_PREFIX TIME...` writes `OUT_PREFIX_<time>.csv` with
 //! `x_m,y_m,role,level,p_pa,n_over_n0,u_m_s,v_m_s`.
-use mrmps_engine::{Simulation, neighbours::ParticleTable, scene::Scene};
+use mrmps_engine::{Simulation, neighbours::ParticleTable};
 use std::fmt::Write;
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let prefix = &args[2];
     let times: Vec<f64> = args[3..].iter().map(|s| s.parse().unwrap()).collect();
     let mut sim = Simulation::new(&scene, 2).unwrap();

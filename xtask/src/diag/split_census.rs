@@ -5,10 +5,9 @@ use mrmps_engine::{
     Simulation,
     components::Role,
     neighbours::{BLOCK, PairList, ParticleTable},
-    scene::Scene,
 };
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let steps: u64 = args[2].parse().unwrap();
     let mut sim = Simulation::new(&scene, 2).unwrap();
     for _ in 0..steps {

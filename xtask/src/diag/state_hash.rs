@@ -1,9 +1,9 @@
 //! Runs a scene for a number of steps and prints a hash of the particle state, to compare two
 //! builds or two thread counts bit for bit: `state_hash SCENE STEPS [THREADS]`.
-use mrmps_engine::{Simulation, components::*, scene::Scene};
+use mrmps_engine::{Simulation, components::*};
 use std::hash::{Hash, Hasher};
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     let steps: u64 = args[2].parse().unwrap();
     let threads: usize = args.get(3).map_or(2, |s| s.parse().unwrap());
     let mut sim = Simulation::new(&scene, threads).unwrap();

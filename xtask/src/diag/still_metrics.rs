@@ -1,9 +1,9 @@
 //! The still-water figures of tests/still_water.rs for any scene file (a debugging aid):
 //! `still_metrics SCENE`: probe error over the last 0.5 s, worst surface level, largest speed
 //! after 1 s.
-use mrmps_engine::{scene::Scene, validation};
+use mrmps_engine::validation;
 pub fn main(args: &[String]) {
-    let scene = Scene::load(args[1].as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = super::scene(&args[1]);
     match validation::still_water(&scene, 2) {
         Ok(f) => println!(
             "probe {:+.2} %, surface {:.2} l0, speed after 1 s {:.3} m/s",
