@@ -12,6 +12,12 @@
 //! (`ParticleTable::active`); these two systems carry the held terms between steps in the
 //! particles' [`HeldTerms`] components (the cell-sorted table is rebuilt every step), touching
 //! only the coarse particles (the finest level always evaluates).
+//!
+//! The held form is not symplectic: over a cycle of `r` steps the held gradient moves a
+//! particle by `dt^2 F r (r + 1) / 2` where one step of `r dt` would move it by `(r dt)^2 F`,
+//! which adds energy every cycle (a third level, `r` = 4, blows up in the extended tank). The
+//! impulse form (the cycle's gradient at its first step) was tried and is stable there, but
+//! not on the landslide: docs/method-choices.md, "Why per-level time steps gain energy".
 
 use crate::components::{FreeSurface, HeldTerms, NumberDensity, Pressure};
 use crate::neighbours::{ParticleTable, walk_in_binning_order};
