@@ -366,11 +366,13 @@ impl Scan<'_> {
                 out.used = kept;
                 continue;
             }
-            self.grid.for_each_on_level_near(lj, self.binned[i], cells, |j| {
-                let r2 = (pos[j] - xi).length_squared();
-                if j == i || r2 >= reach_r * reach_r {
-                    return;
-                }
+            // The candidates within the pair's reach first, without a branch per candidate
+            // (`Scan::candidates`, at `out.used` on), then the terms of each in the scan's
+            // order: an entry pushed goes at or before the candidate being read.
+            let first = out.used;
+            let m = self.candidates(i, lj, cells, reach_r * reach_r, out);
+            for e in first..first + m {
+                let (j, r2) = (out.blk.j[e] as usize, out.blk.w[e]);
                 let t = pair_term(xi, (layout_i, alpha_i), pos[j], (self.layout[j], alpha_j), s_f, re_f, self.ghat, gain.is_some());
                 if t.w > 0.0 {
                     out.slot_near = out.slot_near.min(r2 * inv_dc2);
@@ -397,7 +399,7 @@ impl Scan<'_> {
                         None => out.push(j, t.w * scale, t.g * scale, hydrostatic.then(|| (t.h * scale, t.hm * scale))),
                     }
                 }
-            });
+            }
         }
         if alpha_i > 1 {
             sum += self.selfs.self_n[layout_i as usize][alpha_i as usize];
