@@ -4,14 +4,16 @@
 //! as MPS codes do (METHOD.md sec. 1): they depend only on the ratio `re / l0`.
 
 /// Spiky, singularity-free weight of paper Eq. 2: `w(r) = (1 - r/re)^3` for `r < re`, else 0.
+///
+/// Written as a select rather than a branch (the cube is computed either way), so that a loop
+/// of weights alone runs two at a time in the vector registers: the single-resolution number
+/// density takes its weights in a pass of their own and sums them in a second (that stage
+/// 1.80-2.02 -> 1.51-1.55 s for 1,000 steps of the paper dam break from t = 0.1 s, one thread;
+/// the same bits). (The multi-resolution plain loop, split the same way, gained nothing.)
 #[inline]
 pub fn weight(r: f64, re: f64) -> f64 {
-    if r < re {
-        let q = 1.0 - r / re;
-        q * q * q
-    } else {
-        0.0
-    }
+    let q = 1.0 - r / re;
+    if r < re { q * q * q } else { 0.0 }
 }
 
 /// Constants of an interior particle of the unperturbed square lattice.

@@ -50,12 +50,17 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
                 }
                 let start = used;
                 used += m;
-                let (mut sum, mut w_max) = (0.0, 0.0f64);
+                // The weights in a pass of their own, which the compiler runs two at a time
+                // (`weight` is a select), then their sum in order: the same bits as summed in
+                // the same pass, which kept the pass one at a time.
                 for w in &mut blk.w[start..used] {
                     *w = weight(w.sqrt(), re);
-                    sum += *w;
+                }
+                let (mut sum, mut w_max) = (0.0, 0.0f64);
+                for &w in &blk.w[start..used] {
+                    sum += w;
                     // A plain comparison (no NaN rule, unlike `f64::max`) keeps the loop tight.
-                    w_max = if *w > w_max { *w } else { w_max };
+                    w_max = if w > w_max { w } else { w_max };
                 }
                 *n_i = sum;
                 blk.w_max.push(w_max);
