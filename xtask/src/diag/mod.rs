@@ -4,7 +4,8 @@
 //! arguments follow, as a program's would. They print what they measure and panic on bad
 //! input: tools for the engine's developers, not the user's interface (that is `mrmps`).
 //! Every tool's SCENE is a scene file or `tank:FACTOR:VARIANT`, a configuration of `cargo
-//! xtask extended-tank` ([`scene`]).
+//! xtask extended-tank` ([`scene`]), except `near`'s: a scene file only, since its `PATH=VALUE`
+//! overrides edit the file's text.
 //!
 //! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
 //! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps

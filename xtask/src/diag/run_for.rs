@@ -1,7 +1,7 @@
 //! Runs a scene for a number of steps and prints the per-stage seconds (a profiling aid):
 //! `run_for SCENE STEPS [THREADS] [FROM_S]`, timing the steps after the first FROM_S seconds
 //! of simulated time (default 0: from the start). SCENE `tank:FACTOR:VARIANT` is a
-//! configuration of `cargo xtask extended-tank` (VARIANT `sr` or 0-3; every tool takes it).
+//! configuration of `cargo xtask extended-tank` (VARIANT `sr` or 0-3; every tool but `near` takes it).
 use mrmps_engine::Simulation;
 pub fn main(args: &[String]) {
     let scene = super::scene(&args[1]);
