@@ -183,11 +183,14 @@ pub fn survey(table: &ParticleTable, params: &MpsParams, domain: &Domain, bodies
     // of the same test: one box, their intersection, and no option or body list to look at per
     // slot (the same verdict for every position, NaN and infinities included). With the walk
     // over zipped columns (no bounds checks): the diagnostics stage of the paper dam break
-    // 134-141 -> 79-92 us a step, one thread.
+    // 134-141 -> 79-92 us a step, one thread. The box and `c2` are finite, so their comparisons
+    // are false for a NaN or an infinite position or speed, which therefore need no test of
+    // their own (the same verdict with four tests fewer a slot).
     let lo = glam::DVec2::new(domain.min.x.max(-domain.wall_tolerance), domain.min.y.max(-domain.wall_tolerance));
     let hi = glam::DVec2::new(domain.max.x.min(domain.inner_width + domain.wall_tolerance), domain.max.y);
+    debug_assert!(lo.is_finite() && hi.is_finite() && c2.is_finite());
     let quick_box = |x: glam::DVec2, u2: f64, p: f64, n: f64| {
-        x.is_finite() & u2.is_finite() & p.is_finite() & (x.x >= lo.x) & (x.x <= hi.x) & (x.y >= lo.y) & (x.y <= hi.y) & (u2 <= c2) & (n <= crushed)
+        (x.x >= lo.x) & (x.x <= hi.x) & (x.y >= lo.y) & (x.y <= hi.y) & (u2 <= c2) & p.is_finite() & (n <= crushed)
     };
     let plain = domain.slope.is_none() && boxes.is_empty();
     let (speed2, n_min, n_max, p_max, bad) = chunks(table.len())
@@ -218,13 +221,20 @@ fn walk(
     let rows = t.role[slots.clone()].iter().zip(&t.pos[slots.clone()]).zip(&t.vel[slots.clone()]).zip(&t.p[slots.clone()]).zip(&t.n[slots]);
     for ((((role, &x), u), &p), &n) in rows {
         // Walls and fluid alternate along the cell order: the slot's role selects, without a
-        // branch, whether its values count.
+        // branch, whether its values count (a wall's are replaced by values that cannot win,
+        // then every comparison is taken: 76-80 -> 50-65 us a walk of the paper dam break at
+        // t = 0.1 s, one thread, with the box test below, against `fluid && v > a` in each).
         let fluid = *role == Role::Fluid;
         let (r, u2) = (n * inv_n0, u.length_squared());
+        let (u2, r_lo, r_hi, p) = if fluid { (u2, r, r, p) } else { (0.0, f64::INFINITY, 0.0, 0.0) };
         // Plain comparisons: a NaN never wins them, as with `f64::max` and `min` (the exact
-        // test reports it), and they leave the loop without a branch.
-        let (more, less) = (|a: f64, v: f64| if fluid && v > a { v } else { a }, |a: f64, v: f64| if fluid && v < a { v } else { a });
-        (speed2, n_min, n_max, p_max) = (more(speed2, u2), less(n_min, r), more(n_max, r), more(p_max, p));
+        // test reports it).
+        (speed2, n_min, n_max, p_max) = (
+            if u2 > speed2 { u2 } else { speed2 },
+            if r_lo < n_min { r_lo } else { n_min },
+            if r_hi > n_max { r_hi } else { n_max },
+            if p > p_max { p } else { p_max },
+        );
         suspect |= fluid & !quick(x, u2, p, n);
     }
     (speed2, n_min, n_max, p_max, suspect)

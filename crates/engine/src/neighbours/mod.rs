@@ -319,7 +319,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
 /// since binning, so that the cell scans still find every pair closer than `re`.
 pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut grid: ResMut<CellGrid>, mut scratch: ResMut<SortScratch>) {
     let limit = 0.5 * SKIN * params.re;
-    let moved = table.pos.par_iter().zip(table.binned_at.par_iter()).map(|(p, b)| (*p - *b).length_squared()).reduce(|| 0.0, f64::max);
+    let moved = largest_move_squared(&table.pos, &table.binned_at);
     let table = &mut *table;
     if moved > limit * limit {
         sort_by_cell(table, &mut grid, &mut scratch);
@@ -327,6 +327,26 @@ pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut 
     } else {
         table.predicted_move_m = moved.sqrt();
     }
+}
+
+/// The largest `|pos[k] - binned_at[k]|^2`, m^2: how far any slot moved since its binning
+/// (for [`guard_skin`] and the collision model's sift). In runs of 4,096 slots with a plain
+/// comparison, one `maxsd` instruction a slot: `f64::max` (which passes a NaN over as the
+/// comparison does, with more instructions) through a zipped parallel iterator took 2.3 times
+/// as long (22 against 10 us a call on the paper dam break's table at t = 0.1 s, one thread;
+/// issue 17).
+pub(crate) fn largest_move_squared(pos: &[DVec2], binned_at: &[DVec2]) -> f64 {
+    const RUN: usize = 4096;
+    let more = |a: f64, b: f64| if b > a { b } else { a };
+    pos.par_chunks(RUN)
+        .zip(binned_at.par_chunks(RUN))
+        .map(|(xs, bs)| {
+            xs.iter().zip(bs).fold(0.0, |m, (x, b)| {
+                let d = *x - *b;
+                more(m, d.x * d.x + d.y * d.y)
+            })
+        })
+        .reduce(|| 0.0, more)
 }
 
 #[cfg(test)]

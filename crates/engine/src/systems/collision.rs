@@ -55,7 +55,7 @@ pub fn collision_model(
 /// binning measured now (the triangle inequality bounds the move since the prediction by
 /// their sum).
 fn drift(t: &ParticleTable) -> f64 {
-    let since_binning = t.pos.par_iter().zip(t.binned_at.par_iter()).map(|(x, b)| (*x - *b).length_squared()).reduce(|| 0.0, f64::max);
+    let since_binning = crate::neighbours::largest_move_squared(&t.pos, &t.binned_at);
     t.predicted_move_m + since_binning.sqrt()
 }
 
