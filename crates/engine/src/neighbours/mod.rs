@@ -199,21 +199,33 @@ pub fn bin_particles(
     c.level.resize(n, 0);
     c.pos.resize(n, DVec2::ZERO);
     c.vel.resize(n, DVec2::ZERO);
+    // One column at a time, each a plain loop over runs of `BINNING_RUN` rows, the columns in
+    // two tasks as in the fill (the five columns zipped row by row took 7 ns a particle: the
+    // landslide's copy 47 us a step for 6,287 particles).
+    fn column<T: Sync, U: Send>(to: &mut [U], from: &[T], f: impl Fn(&T) -> U + Sync) {
+        to.par_chunks_mut(BINNING_RUN).zip(from.par_chunks(BINNING_RUN)).for_each(|(to, from)| {
+            for (to, from) in to.iter_mut().zip(from) {
+                *to = f(from);
+            }
+        });
+    }
     let mut first = 0;
     for (e, p, v, r, l) in tables {
         let rows = first..first + e.len();
         first = rows.end;
-        let columns = (
-            c.entity[rows.clone()].par_iter_mut(),
-            c.role[rows.clone()].par_iter_mut(),
-            c.level[rows.clone()].par_iter_mut(),
-            c.pos[rows.clone()].par_iter_mut(),
-            c.vel[rows].par_iter_mut(),
+        let (ce, cr, cl) = (&mut c.entity[rows.clone()], &mut c.role[rows.clone()], &mut c.level[rows.clone()]);
+        let (cp, cv) = (&mut c.pos[rows.clone()], &mut c.vel[rows]);
+        rayon::join(
+            || {
+                column(cp, p, |x| x.0);
+                column(cv, v, |u| u.0);
+            },
+            || {
+                column(ce, e, |e| *e);
+                column(cr, r, |r| *r);
+                column(cl, l, |l| l.0);
+            },
         );
-        let from = (e.par_iter(), r.par_iter(), l.par_iter(), p.par_iter(), v.par_iter());
-        (columns, from).into_par_iter().with_min_len(BINNING_RUN).for_each(|((se, sr, sl, sp, sv), (e, r, l, p, v))| {
-            (*se, *sr, *sl, *sp, *sv) = (*e, *r, l.0, p.0, v.0);
-        });
     }
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     let mut copy = std::mem::take(&mut s.copy);
