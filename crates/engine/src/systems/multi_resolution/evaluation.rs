@@ -232,6 +232,8 @@ impl Scan<'_> {
         for (w, g) in ws.iter_mut().zip(gs.iter_mut()) {
             g.x = *w;
             *w = standard_weight(*w, re_f);
+        }
+        for w in ws.iter() {
             sum += *w;
         }
         let mut kept = 0;
@@ -282,11 +284,18 @@ impl Scan<'_> {
         let mut m = 0;
         if cells <= REACH && self.level[i] as usize == level {
             // The slot's own cell and the 5 x 5 block around it (a wider block than `cells`
-            // asks for holds no more candidates within `re2`, in the same order).
+            // asks for holds no more candidates within `re2`, in the same order), into one
+            // slice of the block sized for all of them, as the single-resolution loop does.
             let (rows, total) = self.grid.rows_around(self.cell[i]);
             out.reserve(total);
+            let (js, ws) = (&mut out.blk.j[start..start + total], &mut out.blk.w[start..start + total]);
             for row in rows {
-                m += take(&mut out.blk.j[start + m..], &mut out.blk.w[start + m..], row);
+                for (s, x) in row.clone().zip(&pos[row]) {
+                    let d2 = (*x - xi).length_squared();
+                    js[m] = s as u32;
+                    ws[m] = d2;
+                    m += (d2 < re2 && s != i) as usize;
+                }
             }
         } else {
             self.grid.rows_on_level_near(level, self.binned[i], cells, |row| {
