@@ -351,6 +351,8 @@ impl Scan<'_> {
                 for (w, g) in blk.w[first..first + m].iter_mut().zip(&mut blk.g[first..first + m]) {
                     g.x = *w;
                     *w = standard_weight(*w, re_f);
+                }
+                for w in &blk.w[first..first + m] {
                     sum += *w;
                 }
                 let mut kept = first;
