@@ -341,6 +341,24 @@ pub fn guard_skin(params: Res<MpsParams>, mut table: ResMut<ParticleTable>, mut 
     }
 }
 
+/// The pair loops' candidate scan over one row of cells (contiguous slots `row`) around slot
+/// `i` at `xi`: from entry `m` on, each slot goes to `js` and its squared distance to `ws`,
+/// and the end moves on only for a slot other than `i` closer than `sqrt(re2)`; returns the
+/// new end. No branch on the distance: once the particles are disordered, a branch per
+/// candidate was mispredicted so often that the number density cost twice as much at t =
+/// 0.1 s as on the initial lattice (issue 17). `js` and `ws` hold at least `m + row.len()`.
+#[inline]
+#[allow(clippy::too_many_arguments, reason = "the loop's own state, passed in so that it stays in registers")]
+pub fn scan_row(pos: &[DVec2], i: usize, xi: DVec2, re2: f64, row: std::ops::Range<usize>, js: &mut [u32], ws: &mut [f64], mut m: usize) -> usize {
+    for (s, x) in row.clone().zip(&pos[row]) {
+        let d2 = (*x - xi).length_squared();
+        js[m] = s as u32;
+        ws[m] = d2;
+        m += (d2 < re2 && s != i) as usize;
+    }
+    m
+}
+
 /// The largest `|pos[k] - binned_at[k]|^2`, m^2: how far any slot moved since its binning
 /// (for [`guard_skin`] and the collision model's sift). In runs of 4,096 slots with a plain
 /// comparison, one `maxsd` instruction a slot: `f64::max` (which passes a NaN over as the

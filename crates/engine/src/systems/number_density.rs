@@ -3,7 +3,7 @@
 //! way, so that later terms reuse the neighbours and weights.
 
 use crate::kernel::weight;
-use crate::neighbours::{BLOCK, CellGrid, PairList, ParticleTable};
+use crate::neighbours::{BLOCK, CellGrid, PairList, ParticleTable, scan_row};
 use crate::params::MpsParams;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
@@ -41,12 +41,7 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
                 let (js, ws) = (&mut blk.j[used..used + candidates], &mut blk.w[used..used + candidates]);
                 let mut m = 0;
                 for row in rows {
-                    for (s, x) in row.clone().zip(&pos[row]) {
-                        let d2 = (*x - xi).length_squared();
-                        js[m] = s as u32;
-                        ws[m] = d2;
-                        m += (d2 < re2 && s != i) as usize;
-                    }
+                    m = scan_row(pos, i, xi, re2, row, js, ws, m);
                 }
                 let start = used;
                 used += m;

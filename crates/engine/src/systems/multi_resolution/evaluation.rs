@@ -3,7 +3,7 @@
 //! number density with its pair list.
 
 use super::*;
-use crate::neighbours::REACH;
+use crate::neighbours::{REACH, scan_row};
 
 /// Rounded ratio of two levels' spacings, `alpha` (an integer by validation).
 #[inline]
@@ -269,17 +269,6 @@ impl Scan<'_> {
     #[inline]
     fn candidates(&self, i: usize, level: usize, cells: u32, re2: f64, out: &mut BlockFill) -> usize {
         let (pos, xi) = (self.pos, self.pos[i]);
-        // One row of cells (contiguous slots) into `js` and `ws` from 0 on; how many kept.
-        let take = |js: &mut [u32], ws: &mut [f64], row: std::ops::Range<usize>| {
-            let mut k = 0;
-            for (s, x) in row.clone().zip(&pos[row]) {
-                let d2 = (*x - xi).length_squared();
-                js[k] = s as u32;
-                ws[k] = d2;
-                k += (d2 < re2 && s != i) as usize;
-            }
-            k
-        };
         let start = out.used;
         let mut m = 0;
         if cells <= REACH && self.level[i] as usize == level {
@@ -290,17 +279,12 @@ impl Scan<'_> {
             out.reserve(total);
             let (js, ws) = (&mut out.blk.j[start..start + total], &mut out.blk.w[start..start + total]);
             for row in rows {
-                for (s, x) in row.clone().zip(&pos[row]) {
-                    let d2 = (*x - xi).length_squared();
-                    js[m] = s as u32;
-                    ws[m] = d2;
-                    m += (d2 < re2 && s != i) as usize;
-                }
+                m = scan_row(pos, i, xi, re2, row, js, ws, m);
             }
         } else {
             self.grid.rows_on_level_near(level, self.binned[i], cells, |row| {
                 out.reserve(m + row.len());
-                m += take(&mut out.blk.j[start + m..], &mut out.blk.w[start + m..], row);
+                m = scan_row(pos, i, xi, re2, row, &mut out.blk.j[start..], &mut out.blk.w[start..], m);
             });
         }
         m
