@@ -311,13 +311,17 @@ impl CellGrid {
     #[inline]
     fn row_ranges(&self, level: usize, cx: u32, cy: u32, reach: u32, mut f: impl FnMut(std::ops::Range<usize>)) {
         let g = &self.levels[level];
-        let x0 = cx.saturating_sub(reach);
-        let x1 = (cx + reach).min(g.nx - 1);
-        for y in cy.saturating_sub(reach)..=(cy + reach).min(g.ny - 1) {
-            let row = g.first + y * g.nx;
-            let start = self.cell_start[(row + x0) as usize] as usize;
-            let end = self.cell_start[(row + x1 + 1) as usize] as usize;
-            f(start..end);
+        let (x0, x1) = (cx.saturating_sub(reach), (cx + reach).min(g.nx - 1));
+        let (y0, y1) = (cy.saturating_sub(reach), (cy + reach).min(g.ny - 1));
+        // The cell starts of the block's rows, as one slice: row `k`'s cells start at `k nx`
+        // and end `w` later, so that one bounds check covers the block (with a check and an
+        // index computation per row, the row ranges cost a fifth of the single-resolution
+        // number density's instructions, measured with callgrind).
+        let (nx, w) = (g.nx as usize, (x1 + 1 - x0) as usize);
+        let first = (g.first + y0 * g.nx + x0) as usize;
+        let starts = &self.cell_start[first..=first + (y1 - y0) as usize * nx + w];
+        for a in (0..=(y1 - y0) as usize).map(|k| k * nx) {
+            f(starts[a] as usize..starts[a + w] as usize);
         }
     }
 

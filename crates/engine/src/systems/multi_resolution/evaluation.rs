@@ -243,11 +243,13 @@ impl Scan<'_> {
             let r = pos[j] - xi;
             let g = standard_factor(r, r2, w);
             let within = w > 0.0;
-            d2 = if within && r2 < d2 { r2 } else { d2 };
+            // Selects and `|`, not `&&` and `||`: no branch per pair (the same values).
+            let r2_kept = if within { r2 } else { f64::INFINITY };
+            d2 = if r2_kept < d2 { r2_kept } else { d2 };
             if GAIN && within && !role[j].is_ghost() {
                 b += outer(r, g);
             }
-            single &= own_scale[j] || !within;
+            single &= own_scale[j] | !within;
             (js[kept], ws[kept], gs[kept]) = (j as u32, w, g);
             kept += within as usize;
         }
