@@ -314,9 +314,9 @@ impl CellGrid {
         let (x0, x1) = (cx.saturating_sub(reach), (cx + reach).min(g.nx - 1));
         let (y0, y1) = (cy.saturating_sub(reach), (cy + reach).min(g.ny - 1));
         // The cell starts of the block's rows, as one slice: row `k`'s cells start at `k nx`
-        // and end `w` later, so that one bounds check covers the block (with a check and an
-        // index computation per row, the row ranges cost a fifth of the single-resolution
-        // number density's instructions, measured with callgrind).
+        // and end `w` later, read without each row's global cell number computed again in
+        // checked arithmetic (that way the row ranges cost a fifth of the single-resolution
+        // number density's instructions, callgrind; 252 -> 183 instructions a call).
         let (nx, w) = (g.nx as usize, (x1 + 1 - x0) as usize);
         let first = (g.first + y0 * g.nx + x0) as usize;
         let starts = &self.cell_start[first..=first + (y1 - y0) as usize * nx + w];
