@@ -7,11 +7,12 @@
 //! with the scene's text, so that it is all `mrmps resume` needs:
 //!
 //! ```text
-//! "MRMPSCK1"  u32 version (4)  u64 len + scene RON (UTF-8)
+//! "MRMPSCK1"  u32 version (5)  u64 len + scene RON (UTF-8)
 //! f64 time  f64 dt  u64 step  f64 probes.next_due  u64 channels, u64 next_profile each
 //! u64 particles, then per particle: f64 x, y, u, v, p, n; u8 free_surface, level, role
 //! scenes with per-level time steps only, per particle: f64 grad_p x, y; correction xx, xy, yx, yy
 //! scenes with DensityModel::Continuity only (version 4), per particle: f64 rho
+//! scenes with Binning::WhenSkinSpent only (version 5), per particle: f64 binned x, y
 //! u64 CRC-64/XZ of every byte before it
 //! ```
 //!
@@ -21,7 +22,10 @@
 //! correction matrix ([`crate::components::HeldTerms`]), and its `n` and `P`, which a step
 //! does not rebuild for it: they are stored as well. With the continuity density (version 4)
 //! each particle's density ([`crate::components::Density`]) is state of its own, advanced from
-//! step to step, and is stored.
+//! step to step, and is stored. With the binning only when the skin is spent (version 5) the
+//! order of the pair sums depends on where each particle was last binned (the table keeps its
+//! slots from step to step): those positions are stored, and the resumed run's first binning
+//! sorts the particles at them.
 //!
 //! The checksum (version 2) makes a damaged file fail to resume instead of continuing from an
 //! altered state: a CRC detects every change of one byte, and every burst of up to 64 bits, for
@@ -32,11 +36,11 @@ use crate::Simulation;
 use crate::components::{Density, FreeSurface, HeldTerms, Level, NumberDensity, Position, Pressure, Role, Velocity};
 use crate::params::SimClock;
 use crate::probes::Probes;
-use crate::scene::{DensityModel, Scene, TimeStepping};
+use crate::scene::{Binning, DensityModel, Scene, TimeStepping};
 use glam::{DMat2, DVec2};
 
 const MAGIC: &[u8; 8] = b"MRMPSCK1";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 
 /// CRC-64/XZ (ECMA-182 polynomial, reflected, as `xz` uses): table of the byte-wise update.
 const CRC64_TABLE: [u64; 256] = {
@@ -170,6 +174,18 @@ impl Simulation {
         for d in world.query::<&Density>().iter(world) {
             out.extend_from_slice(&d.0.to_le_bytes());
         }
+        if world.resource::<crate::params::MpsParams>().binning == Binning::WhenSkinSpent {
+            // Where each particle of the query was binned (its slot's), or where it is if the
+            // table is not the query's (a binning then happens at the next step anyway).
+            let positions: Vec<DVec2> = world.query::<&Position>().iter(world).map(|x| x.0).collect();
+            let t = world.resource::<crate::neighbours::ParticleTable>();
+            let binned = t.slot_of_query.len() == positions.len() && t.binned_at.len() == t.len();
+            for (q, x) in positions.iter().enumerate() {
+                let b = if binned { t.binned_at[t.slot_of_query[q] as usize] } else { *x };
+                out.extend_from_slice(&b.x.to_le_bytes());
+                out.extend_from_slice(&b.y.to_le_bytes());
+            }
+        }
         let sum = crc64(&out);
         out.extend_from_slice(&sum.to_le_bytes());
         out
@@ -255,6 +271,15 @@ impl Simulation {
                 density.push(r.f64()?);
             }
         }
+        let mut binned_at = Vec::new();
+        if scene.numerics.binning == Binning::WhenSkinSpent {
+            if version < 5 {
+                return Err(format!("checkpoint version {version} cannot hold the binning positions of `binning: WhenSkinSpent`"));
+            }
+            for _ in 0..n {
+                binned_at.push(DVec2::new(r.f64()?, r.f64()?));
+            }
+        }
         if r.at != bytes.len() {
             return Err("checkpoint has trailing bytes".into());
         }
@@ -275,6 +300,9 @@ impl Simulation {
         }
         for (mut d, v) in world.query::<&mut Density>().iter_mut(world).zip(density) {
             d.0 = v;
+        }
+        if !binned_at.is_empty() {
+            world.resource_mut::<crate::neighbours::SortScratch>().resumed_binned_at = Some(binned_at);
         }
         *world.resource_mut::<SimClock>() = SimClock { time, dt, step };
         let mut probes = world.resource_mut::<Probes>();
@@ -378,8 +406,8 @@ mod tests {
 
     #[test]
     fn version_2_and_3_files_are_still_read() {
-        // Versions 3 and 4 add the held terms of per-level time steps and the continuity
-        // density only; for other scenes an older file is the same bytes with its own version
+        // Versions 3, 4 and 5 add the held terms of per-level time steps, the continuity
+        // density and the binning positions only; for other scenes an older file is the same bytes with its own version
         // number and checksum.
         let now = small_checkpoint();
         for version in [2u32, 3] {
@@ -390,6 +418,48 @@ mod tests {
             let (_, _, mut resumed) = Simulation::resume(&old, 1).unwrap();
             assert_eq!(resumed.checkpoint(SMALL), now);
         }
+    }
+
+    #[test]
+    fn a_run_that_bins_when_the_skin_is_spent_resumes_bit_for_bit() {
+        // The table keeps its slots over several steps, so the order of the pair sums depends
+        // on where each particle was binned: a resumed run that binned afresh would sum in
+        // another order (once particles have left the cells they were binned in) and differ
+        // in the last bits. Checkpoints at several points of the collapse, each resumed.
+        let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, binning: WhenSkinSpent,");
+        let scene = Scene::from_ron(&text).unwrap();
+        let mut run = Simulation::new(&scene, 2).unwrap();
+        let (mut bytes, mut kept) = (Vec::new(), 0);
+        for checkpoint_at in [40, 70, 100, 130] {
+            while run.steps() < checkpoint_at {
+                run.step().unwrap();
+            }
+            let builds = run.world().resource::<crate::neighbours::CellGrid>().builds;
+            bytes = run.checkpoint(&text);
+            let (_, _, mut resumed) = Simulation::resume(&bytes, 1).unwrap();
+            let mut rerun = Simulation::resume(&bytes, 2).unwrap().2;
+            for _ in 0..20 {
+                rerun.step().unwrap();
+                resumed.step().unwrap();
+            }
+            assert_eq!(resumed.checkpoint(&text), rerun.checkpoint(&text), "resumed at step {checkpoint_at}");
+            // The run itself, uninterrupted, the same.
+            for _ in 0..20 {
+                run.step().unwrap();
+            }
+            assert_eq!(resumed.checkpoint(&text), run.checkpoint(&text), "resumed at step {checkpoint_at}");
+            kept += 20 - (run.world().resource::<crate::neighbours::CellGrid>().builds - builds);
+        }
+        // The bins were kept over some of these steps (else this tests nothing new).
+        assert!(kept > 20, "the bins kept in {kept} of 80 steps");
+        let v4 = {
+            let mut b = bytes[..bytes.len() - 8].to_vec();
+            b[8..12].copy_from_slice(&4u32.to_le_bytes());
+            let sum = crc64(&b);
+            b.extend_from_slice(&sum.to_le_bytes());
+            b
+        };
+        assert!(Simulation::resume(&v4, 1).err().unwrap().contains("binning positions"));
     }
 
     #[test]

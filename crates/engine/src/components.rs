@@ -7,10 +7,12 @@ use glam::DVec2;
 
 /// Position of the particle centre, m.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
+#[component(summary_tick)]
 pub struct Position(pub DVec2);
 
 /// Velocity, m/s.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
+#[component(summary_tick)]
 pub struct Velocity(pub DVec2);
 
 /// Pressure from the equation of state, Pa (0 on free-surface particles).
@@ -28,6 +30,7 @@ pub struct FreeSurface(pub bool);
 /// Resolution level: 0 is the finest spacing `l0`. Multi-resolution scenes (issue 3) add
 /// coarser levels; a single-resolution scene has every particle on level 0.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
+#[component(summary_tick)]
 pub struct Level(pub u8);
 
 /// How a particle is split into fictitious particles when it meets finer ones: the
@@ -82,6 +85,7 @@ impl FictitiousLayout {
 
 /// What a particle does in the step (paper sec. 2.5).
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[component(summary_tick)]
 pub enum Role {
     /// Moves with the flow; has pressure and takes part in every term.
     Fluid,

@@ -63,6 +63,8 @@ pub struct MpsParams {
     pub time_stepping: crate::scene::TimeStepping,
     /// What the equation of state reads: `n*` (the paper) or a density evolved by continuity.
     pub density: DensityModel,
+    /// When the neighbour search sorts the particles again.
+    pub binning: crate::scene::Binning,
     /// Number of resolution levels (1: single resolution).
     pub levels: usize,
     /// Spacing of each level over `l0` (entries past `levels` unused).
@@ -96,6 +98,7 @@ impl MpsParams {
             gradient_correction: n.gradient_correction,
             time_stepping: n.time_stepping,
             density: n.density,
+            binning: n.binning,
             levels: scene.levels.len() + 1,
             spacing_ratio: std::array::from_fn(|k| if k <= scene.levels.len() { scene.spacing_ratio(k as u8) } else { 0 }),
         }

@@ -20,6 +20,8 @@
 
 use crate::components::{Level, Position, Role, Velocity};
 use crate::params::{Domain, MpsParams};
+use crate::scene::Binning;
+use bevy_ecs::change_detection::ContiguousRef;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -90,29 +92,34 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
 }
 
 /// Sorts `table` in place by the grid cell of each slot's current position and rebuilds the
-/// grid's cell ranges, with the sort's buffers in `scratch`.
+/// grid's cell ranges, with the sort's buffers in `scratch`. Within a cell the slots go in
+/// query order, as in [`bin_particles`]: the table is then the one a binning at these
+/// positions would give, whatever order it was in before.
 fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut SortScratch) {
     let n = table.len();
-    grid.fit(&table.level, &table.pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut table.cell, &mut scratch.coords);
-    counting_sort(&table.cell, grid.cells(), &mut grid.cell_start, &mut scratch.order);
-    let sorted_at = &scratch.order;
+    // The positions and levels in query order (the sort's entries), then their new slots.
+    let by_query = |k: usize| table.slot_of_query[k] as usize;
+    let level: Vec<u8> = (0..n).map(|k| table.level[by_query(k)]).collect();
+    let pos: Vec<DVec2> = (0..n).map(|k| table.pos[by_query(k)]).collect();
+    grid.fit(&level, &pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut scratch.key, &mut scratch.coords);
+    counting_sort(&scratch.key, grid.cells(), &mut grid.cell_start, &mut scratch.order);
     // `order[new] = old`, to gather each array in the new order.
     let mut order = vec![0u32; n];
-    for (old, &new) in sorted_at.iter().enumerate() {
-        order[new as usize] = old as u32;
+    for (k, &new) in scratch.order.iter().enumerate() {
+        order[new as usize] = table.slot_of_query[k];
     }
     permute(&mut table.entity, &order);
     permute(&mut table.role, &order);
     permute(&mut table.level, &order);
     permute(&mut table.pos, &order);
     permute(&mut table.vel, &order);
-    permute(&mut table.cell, &order);
+    for (k, &new) in scratch.order.iter().enumerate() {
+        table.cell[new as usize] = scratch.key[k];
+    }
     if !table.rho.is_empty() {
         permute(&mut table.rho, &order);
     }
-    for s in table.slot_of_query.iter_mut() {
-        *s = sorted_at[*s as usize];
-    }
+    table.slot_of_query.clone_from(&scratch.order);
     table.binned_at.clone_from(&table.pos);
     grid.builds += 1;
     if grid.levels.len() > 1 {
@@ -136,10 +143,25 @@ pub struct SortScratch {
     /// Entry of each sorted position (the inverse of `order`).
     entry_of: Vec<u32>,
     key: Vec<u32>,
+    /// Rows of each ECS table of the query at the last binning ([`refresh_in_place`]).
+    rows_per_table: Vec<usize>,
+    /// Where a resumed run's particles were binned (query order, from its checkpoint): the
+    /// next binning sorts them at these positions, so that the table is the one the
+    /// interrupted run had ([`Binning::WhenSkinSpent`]).
+    pub(crate) resumed_binned_at: Option<Vec<DVec2>>,
     /// The particles' columns copied out of the ECS, only when they are stored in more than
     /// one table (else the binning reads the table's own slices).
     copy: ColumnCopy,
 }
+
+/// What the binning reads of each particle, with the change ticks.
+type BinnedComponents = (Entity, Ref<'static, Position>, Ref<'static, Velocity>, Ref<'static, Role>, Ref<'static, Level>);
+
+/// One ECS table's columns as plain slices.
+type Rows<'a> = (&'a [Entity], &'a [Position], &'a [Velocity], &'a [Role], &'a [Level]);
+
+/// One ECS table's columns as the binning's query gives them, with their change ticks.
+type QueryColumns<'w> = (&'w [Entity], ContiguousRef<'w, Position>, ContiguousRef<'w, Velocity>, ContiguousRef<'w, Role>, ContiguousRef<'w, Level>);
 
 /// The columns the binning reads, in query order, copied from several ECS tables into one.
 #[derive(Default)]
@@ -164,9 +186,14 @@ struct Columns<'a, L, P, V> {
 
 /// Stage 1, neighbour search: sorts the particles into [`ParticleTable`] in cell order
 /// (a stable counting sort: slots depend only on positions and spawn order, whatever the
-/// thread count).
+/// thread count). With [`Binning::WhenSkinSpent`] the table keeps its slots while the same
+/// particles are there and none can come past half the skin in the coming step
+/// ([`refresh_in_place`]).
+#[allow(clippy::too_many_arguments, reason = "a system's parameters")]
 pub fn bin_particles(
-    particles: Query<(Entity, &Position, &Velocity, &Role, &Level)>,
+    params: Res<MpsParams>,
+    clock: Res<crate::params::SimClock>,
+    particles: Query<BinnedComponents>,
     mut table: ResMut<ParticleTable>,
     mut grid: ResMut<CellGrid>,
     mut scratch: ResMut<SortScratch>,
@@ -178,8 +205,32 @@ pub fn bin_particles(
     let grid = &mut *grid;
     let t = &mut *table;
     let copy_start = std::time::Instant::now();
-    let tables: Vec<_> = particles.contiguous_iter().expect("particle components are stored in tables").collect();
+    let tables: Vec<QueryColumns> = particles.contiguous_iter().expect("particle components are stored in tables").collect();
+    let limit = 0.5 * SKIN * params.re;
+    let skin_holds = |t: &ParticleTable| foreseen_move_squared(&t.pos, &t.vel, &t.binned_at, clock.dt, params.gravity.length()) <= limit * limit;
+    if let Some(at) = s.resumed_binned_at.take()
+        && params.binning == Binning::WhenSkinSpent
+        && at.len() == t.entity_of_query.len()
+    {
+        // A resumed run: the table sorted at the checkpoint's binning positions, then the
+        // particles' own values copied into it (the next lines find every row changed).
+        bin_at_resumed_positions(t, grid, s, &tables, &at);
+        ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
+        if skin_holds(t) {
+            return;
+        }
+    } else if params.binning == Binning::WhenSkinSpent {
+        // The copy in is the refresh; the foresight is the binning's decision, as the fit is.
+        let same = refresh_in_place(t, &tables, &s.rows_per_table);
+        ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
+        if same && skin_holds(t) {
+            return;
+        }
+    }
+    s.rows_per_table.clear();
+    s.rows_per_table.extend(tables.iter().map(|(e, ..)| e.len()));
     if let [(entity, pos, vel, role, level)] = tables.as_slice() {
+        let (entity, pos, vel, role, level): Rows = (entity, pos, vel, role, level);
         // One table (every shipped scene): the sort and the fill read its columns where they
         // are, so that the only copy out of the ECS is the entities' (`entity_of_query`, which
         // the write-back checks against). A copy of all five columns first was 2 % of the
@@ -211,6 +262,7 @@ pub fn bin_particles(
     }
     let mut first = 0;
     for (e, p, v, r, l) in tables {
+        let (e, p, v, r, l): Rows = (e, &p, &v, &r, &l);
         let rows = first..first + e.len();
         first = rows.end;
         let (ce, cr, cl) = (&mut c.entity[rows.clone()], &mut c.role[rows.clone()], &mut c.level[rows.clone()]);
@@ -235,6 +287,99 @@ pub fn bin_particles(
     // array to fill at the next binning.
     std::mem::swap(&mut t.entity_of_query, &mut copy.entity);
     s.copy = copy;
+}
+
+/// [`Binning::WhenSkinSpent`], the copy in without a binning: if the same particles are in
+/// the same query order as at the table's binning and none changed level, copies into their
+/// slots only the rows whose position, velocity or role something wrote since the last step
+/// (their change ticks: the step's own write-back bypasses them), and returns true; the rest
+/// of the table is what the last step left, which the write-back copied out. Otherwise returns
+/// false, for a new binning.
+///
+/// The particle set is the one binned if each ECS table has as many rows as at the binning
+/// and, where anything was written into a table's positions (its summary tick), its entities
+/// are those listed: a spawn marks the new row's components changed, a despawn shortens its
+/// table, an entity moved to another table is marked changed there.
+fn refresh_in_place(t: &mut ParticleTable, tables: &[QueryColumns], rows_at_binning: &[usize]) -> bool {
+    // Whether anything in a column was written since the last step: its table's summary tick
+    // (one look; a scan of every row's tick cost about 15 us a column on the paper dam break).
+    fn any<T: Clone>(c: &ContiguousRef<T>) -> bool {
+        ContiguousRef::split(c.clone()).1.summary_tick_is_changed() != Some(false)
+    }
+    // Each row of a column: written since the last step?
+    fn rows<T>(c: &ContiguousRef<T>) -> impl Iterator<Item = bool> {
+        let (last, this) = (c.last_run_tick(), c.this_run_tick());
+        c.changed_ticks_slice().iter().map(move |k| k.is_newer_than(last, this))
+    }
+    if t.is_empty() || tables.len() != rows_at_binning.len() || tables.iter().zip(rows_at_binning).any(|((e, ..), &n)| e.len() != n) {
+        return false;
+    }
+    let mut first = 0;
+    for (e, x, .., l) in tables {
+        let listed = &t.entity_of_query[first..first + e.len()];
+        first += e.len();
+        if any(x) && listed != *e || any(l) && rows(l).any(|c| c) {
+            return false;
+        }
+    }
+    let mut first = 0;
+    for (e, x, u, r, _) in tables {
+        let slots = &t.slot_of_query[first..first + e.len()];
+        first += e.len();
+        fn copy<T: Clone, V>(slots: &[u32], c: &ContiguousRef<T>, to: &mut [V], f: impl Fn(&T) -> V) {
+            if any(c) {
+                for ((&s, changed), v) in slots.iter().zip(rows(c)).zip(c.iter()) {
+                    if changed {
+                        to[s as usize] = f(v);
+                    }
+                }
+            }
+        }
+        copy(slots, x, &mut t.pos, |x| x.0);
+        copy(slots, u, &mut t.vel, |u| u.0);
+        copy(slots, r, &mut t.role, |r| *r);
+    }
+    true
+}
+
+/// A resumed run's first binning ([`SortScratch::resumed_binned_at`]): the table filled from
+/// the query with each particle at the position `at` it was binned at in the interrupted run
+/// (so the same window, cells and slots), then each slot given its particle's position.
+fn bin_at_resumed_positions(t: &mut ParticleTable, grid: &mut CellGrid, s: &mut SortScratch, tables: &[QueryColumns], at: &[DVec2]) {
+    let (mut entity, mut role, mut level, mut vel, mut pos) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (e, x, u, r, l) in tables {
+        entity.extend_from_slice(e);
+        role.extend_from_slice(r);
+        level.extend(l.iter().map(|l| l.0));
+        vel.extend(u.iter().map(|u| u.0));
+        pos.extend(x.iter().map(|x| x.0));
+    }
+    let columns = Columns { entity: &entity, role: &role, level: &level, pos: at, vel: &vel };
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u);
+    t.entity_of_query = entity;
+    s.rows_per_table.clear();
+    s.rows_per_table.extend(tables.iter().map(|(e, ..)| e.len()));
+    for (q, x) in pos.into_iter().enumerate() {
+        t.pos[t.slot_of_query[q] as usize] = x;
+    }
+}
+
+/// The largest `|r + dt (u + dt g) - binned_at|^2` over the slots, m^2, with `g` the
+/// magnitude of gravity taken along the slot's velocity (the farthest the prediction's gravity
+/// can take it): where the coming step's prediction can take a slot, from where it was binned.
+fn foreseen_move_squared(pos: &[DVec2], vel: &[DVec2], binned_at: &[DVec2], dt: f64, g: f64) -> f64 {
+    const RUN: usize = 4096;
+    let more = |a: f64, b: f64| if b > a { b } else { a };
+    pos.par_chunks(RUN)
+        .zip(vel.par_chunks(RUN).zip(binned_at.par_chunks(RUN)))
+        .map(|(xs, (us, bs))| {
+            xs.iter().zip(us.iter().zip(bs)).fold(0.0, |m, (x, (u, b))| {
+                // |r - b + dt u| + dt^2 g bounds the move whatever gravity's direction.
+                let d = (*x - *b + dt * *u).length() + dt * dt * g;
+                more(m, d * d)
+            })
+        })
+        .reduce(|| 0.0, more)
 }
 
 /// The binning proper: each entry's cell (`CellGrid::fit`), the counting sort and the fill of
@@ -462,6 +607,66 @@ mod tests {
         assert!(tables[0].7.iter().enumerate().any(|(q, &s)| q != s as usize));
         assert!(tables[1] == tables[0], "two threads");
         assert!(tables[2] == tables[0], "three threads");
+    }
+
+    /// `Binning::WhenSkinSpent`: the table keeps its slots while nothing moved far and the
+    /// particle set is the same, takes in a value that something outside the step wrote
+    /// (change ticks), and is binned again for a move past half the skin or a despawn; every
+    /// time the table holds each particle's own values.
+    #[test]
+    fn the_bins_are_kept_until_the_skin_is_spent_or_the_particles_change() {
+        let text = SMALL.replace("density_kg_m3: 1000.0,", "density_kg_m3: 1000.0, binning: WhenSkinSpent,");
+        let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
+        let re = sim.params().re;
+        let w = sim.world_mut();
+        // One system kept from run to run, as in the step (its change ticks are its own).
+        let mut schedule = Schedule::default();
+        schedule.add_systems(bin_particles);
+        let builds = |w: &World| w.resource::<CellGrid>().builds;
+        let matches_components = |w: &mut World| {
+            let rows: Vec<(Entity, Position, Velocity)> = w.query::<(Entity, &Position, &Velocity)>().iter(w).map(|(e, x, u)| (e, *x, *u)).collect();
+            let t = w.resource::<ParticleTable>();
+            assert_eq!(t.len(), rows.len());
+            for (q, (e, x, u)) in rows.iter().enumerate() {
+                let s = t.slot_of_query[q] as usize;
+                assert_eq!((t.entity[s], t.pos[s], t.vel[s]), (*e, x.0, u.0), "row {q}");
+            }
+        };
+        schedule.run(w);
+        let first = builds(w);
+        schedule.run(w);
+        assert_eq!(builds(w), first, "nothing changed: the bins are kept");
+        matches_components(w);
+        // A small change written from outside the step: copied into its slot, bins kept.
+        let e = w.query::<(Entity, &Role)>().iter(w).find(|(_, r)| **r == Role::Fluid).unwrap().0;
+        w.get_mut::<Velocity>(e).unwrap().0 = DVec2::new(0.01, -0.02);
+        w.get_mut::<Position>(e).unwrap().0.x += 0.1 * SKIN * re;
+        schedule.run(w);
+        assert_eq!(builds(w), first);
+        matches_components(w);
+        // Past half the skin: binned again, every slot in its cell.
+        w.get_mut::<Position>(e).unwrap().0.x += 0.5 * SKIN * re;
+        schedule.run(w);
+        assert_eq!(builds(w), first + 1);
+        matches_components(w);
+        let (grid, t) = (w.resource::<CellGrid>(), w.resource::<ParticleTable>());
+        for s in 0..t.len() {
+            assert_eq!(t.cell[s], grid.index_in(t.level[s] as usize, t.pos[s]));
+            assert_eq!(t.binned_at[s], t.pos[s]);
+        }
+        // A despawn: binned again, without it.
+        w.despawn(e);
+        schedule.run(w);
+        assert_eq!(builds(w), first + 2);
+        matches_components(w);
+        assert!(!w.resource::<ParticleTable>().entity.contains(&e));
+        // A fast particle: the foresight bins before the step can take it past half the skin.
+        let f = w.query::<(Entity, &Role)>().iter(w).find(|(_, r)| **r == Role::Fluid).unwrap().0;
+        let dt = w.resource::<crate::params::SimClock>().dt;
+        w.get_mut::<Velocity>(f).unwrap().0 = DVec2::new(0.6 * SKIN * re / dt, 0.0);
+        schedule.run(w);
+        assert_eq!(builds(w), first + 3);
+        matches_components(w);
     }
 
     #[test]

@@ -134,6 +134,26 @@ pub struct Numerics {
     /// Where the pressure comes from (default `NumberDensity`, the paper's Eq. 7 on `n*`).
     #[serde(default)]
     pub density: DensityModel,
+    /// When the particles are sorted into the cell grid again (default `EveryStep`).
+    #[serde(default)]
+    pub binning: Binning,
+}
+
+/// When the neighbour search sorts the particles into its cell grid again (issue 17;
+/// docs/method-choices.md, "Sorting only when the skin is spent"). Not in the paper: a
+/// question of speed, which changes the results only by the order of the pair sums.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum Binning {
+    /// Every step, at the particles' positions of the step (the sums' order is a function of
+    /// the positions of the step).
+    #[default]
+    EveryStep,
+    /// Only when the coming step could take a particle more than half the grid's skin (`SKIN
+    /// re / 2`) from where it was sorted, foreseen from `r + dt (u + dt |g|)`: in between, the
+    /// particles keep their slots and only what something outside the step wrote into their
+    /// components since (change ticks) is copied in. Every pair loop still measures distances
+    /// at the current positions; the cells are wide enough for it.
+    WhenSkinSpent,
 }
 
 /// What the equation of state reads (docs/method-choices.md, "Pressure quality").
