@@ -327,12 +327,6 @@ fn refresh_in_place(t: &mut ParticleTable, tables: &[QueryColumns], rows_at_binn
         let slots = &t.slot_of_query[first..first + e.len()];
         first += e.len();
         fn copy<T: Clone, V>(slots: &[u32], c: &ContiguousRef<T>, to: &mut [V], f: impl Fn(&T) -> V) {
-            if std::env::var_os("KB_FULL").is_some() {
-                for (&s, v) in slots.iter().zip(c.iter()) {
-                    to[s as usize] = f(v);
-                }
-                return;
-            }
             if any(c) {
                 for ((&s, changed), v) in slots.iter().zip(rows(c)).zip(c.iter()) {
                     if changed {

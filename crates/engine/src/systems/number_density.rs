@@ -68,25 +68,4 @@ pub fn number_density_eq3(params: Res<MpsParams>, grid: Res<CellGrid>, mut pairs
         blk.j.truncate(used);
         blk.w.truncate(used);
     });
-    if std::env::var_os("KB_CHECK").is_some() {
-        static K: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        if K.fetch_add(1, std::sync::atomic::Ordering::Relaxed) % 97 == 0 {
-            let mut missing = 0;
-            for i in 0..t.len() {
-                if t.role[i].is_ghost() {
-                    continue;
-                }
-                let found = {
-                    let b = &pairs.blocks[i / BLOCK];
-                    let k = i % BLOCK;
-                    (b.offsets[k + 1] - b.offsets[k]) as usize
-                };
-                let brute = (0..t.len()).filter(|&j| j != i && (t.pos[j] - t.pos[i]).length_squared() < re2).count();
-                if brute != found {
-                    missing += 1;
-                }
-            }
-            eprintln!("pair check: {missing} particles with a different pair count");
-        }
-    }
 }
