@@ -343,6 +343,15 @@ mod tests {
     use super::*;
     use crate::scene::tests_support::SMALL;
 
+    /// `bytes` relabelled as a file of `version`, with its checksum made again.
+    fn as_version(bytes: &[u8], version: u32) -> Vec<u8> {
+        let mut b = bytes[..bytes.len() - 8].to_vec();
+        b[8..12].copy_from_slice(&version.to_le_bytes());
+        let sum = crc64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
+    }
+
     /// The checkpoint of the SMALL scene after one step.
     fn small_checkpoint() -> Vec<u8> {
         let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 1).unwrap();
@@ -405,16 +414,13 @@ mod tests {
     }
 
     #[test]
-    fn version_2_and_3_files_are_still_read() {
+    fn version_2_to_4_files_are_still_read() {
         // Versions 3, 4 and 5 add the held terms of per-level time steps, the continuity
-        // density and the binning positions only; for other scenes an older file is the same bytes with its own version
-        // number and checksum.
+        // density and the binning positions only; for other scenes an older file is the same
+        // bytes with its own version number and checksum.
         let now = small_checkpoint();
-        for version in [2u32, 3] {
-            let mut old = now[..now.len() - 8].to_vec();
-            old[8..12].copy_from_slice(&version.to_le_bytes());
-            let sum = crc64(&old);
-            old.extend_from_slice(&sum.to_le_bytes());
+        for version in [2u32, 3, 4] {
+            let old = as_version(&now, version);
             let (_, _, mut resumed) = Simulation::resume(&old, 1).unwrap();
             assert_eq!(resumed.checkpoint(SMALL), now);
         }
@@ -452,13 +458,7 @@ mod tests {
         }
         // The bins were kept over some of these steps (else this tests nothing new).
         assert!(kept > 20, "the bins kept in {kept} of 80 steps");
-        let v4 = {
-            let mut b = bytes[..bytes.len() - 8].to_vec();
-            b[8..12].copy_from_slice(&4u32.to_le_bytes());
-            let sum = crc64(&b);
-            b.extend_from_slice(&sum.to_le_bytes());
-            b
-        };
+        let v4 = as_version(&bytes, 4);
         assert!(Simulation::resume(&v4, 1).err().unwrap().contains("binning positions"));
     }
 
@@ -479,13 +479,7 @@ mod tests {
             resumed.step().unwrap();
         }
         assert_eq!(resumed.checkpoint(&text), run.checkpoint(&text));
-        let v3 = {
-            let mut b = bytes[..bytes.len() - 8].to_vec();
-            b[8..12].copy_from_slice(&3u32.to_le_bytes());
-            let sum = crc64(&b);
-            b.extend_from_slice(&sum.to_le_bytes());
-            b
-        };
+        let v3 = as_version(&bytes, 3);
         assert!(Simulation::resume(&v3, 1).err().unwrap().contains("continuity density"));
     }
 
