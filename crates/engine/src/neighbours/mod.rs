@@ -103,19 +103,18 @@ fn sort_by_cell(table: &mut ParticleTable, grid: &mut CellGrid, scratch: &mut So
     let pos: Vec<DVec2> = (0..n).map(|k| table.pos[by_query(k)]).collect();
     grid.fit(&level, &pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut scratch.key, &mut scratch.coords);
     counting_sort(&scratch.key, grid.cells(), &mut grid.cell_start, &mut scratch.order);
-    // `order[new] = old`, to gather each array in the new order.
+    // `order[new] = old`, to gather each array in the new order; each new slot's cell is its
+    // entry's key.
     let mut order = vec![0u32; n];
     for (k, &new) in scratch.order.iter().enumerate() {
         order[new as usize] = table.slot_of_query[k];
+        table.cell[new as usize] = scratch.key[k];
     }
     permute(&mut table.entity, &order);
     permute(&mut table.role, &order);
     permute(&mut table.level, &order);
     permute(&mut table.pos, &order);
     permute(&mut table.vel, &order);
-    for (k, &new) in scratch.order.iter().enumerate() {
-        table.cell[new as usize] = scratch.key[k];
-    }
     if !table.rho.is_empty() {
         permute(&mut table.rho, &order);
     }
@@ -364,9 +363,9 @@ fn bin_at_resumed_positions(t: &mut ParticleTable, grid: &mut CellGrid, s: &mut 
     }
 }
 
-/// The largest `|r + dt (u + dt g) - binned_at|^2` over the slots, m^2, with `g` the
-/// magnitude of gravity taken along the slot's velocity (the farthest the prediction's gravity
-/// can take it): where the coming step's prediction can take a slot, from where it was binned.
+/// How far, squared (m^2), the coming step's prediction `r + dt (u + dt g)` can take any slot
+/// from where it was binned, for gravity of magnitude `g` in any direction: the largest
+/// `(|r - binned_at + dt u| + dt^2 g)^2` over the slots.
 fn foreseen_move_squared(pos: &[DVec2], vel: &[DVec2], binned_at: &[DVec2], dt: f64, g: f64) -> f64 {
     const RUN: usize = 4096;
     let more = |a: f64, b: f64| if b > a { b } else { a };
@@ -374,7 +373,6 @@ fn foreseen_move_squared(pos: &[DVec2], vel: &[DVec2], binned_at: &[DVec2], dt: 
         .zip(vel.par_chunks(RUN).zip(binned_at.par_chunks(RUN)))
         .map(|(xs, (us, bs))| {
             xs.iter().zip(us.iter().zip(bs)).fold(0.0, |m, (x, (u, b))| {
-                // |r - b + dt u| + dt^2 g bounds the move whatever gravity's direction.
                 let d = (*x - *b + dt * *u).length() + dt * dt * g;
                 more(m, d * d)
             })
