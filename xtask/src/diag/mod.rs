@@ -10,6 +10,8 @@
 //! - `state_hash SCENE STEPS [THREADS]`: a hash of the particle state (two builds bit for bit)
 //! - `run_for SCENE STEPS [THREADS] [FROM_S]`: per-stage seconds of a stretch of steps
 //! - `pair_stats SCENE T1,T2,...`: pairs per particle and the query order's scatter over a run
+//! - `courant_samples SCENE CR N STEP [BINNING] [UNTIL_S]`: how many of N runs complete at a
+//!   Courant number, the sound speed varied by round-off-sized steps
 //! - `near SCENE X Y T0 T1 [PATH=VALUE ...]`: the fluid particles within `re` of a point every
 //!   step (or, with T0 < 0, the pressure probe's sum and weights there every step)
 //! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
@@ -20,6 +22,7 @@
 //!   force of any scene file
 
 mod closest;
+mod courant_samples;
 #[allow(clippy::module_inception, reason = "the tool is called diag, as before")]
 mod diag;
 mod fastest;
@@ -37,8 +40,9 @@ mod state_hash;
 mod still_metrics;
 
 /// The tools, for the usage line.
-const TOOLS: [&str; 15] = [
+const TOOLS: [&str; 16] = [
     "closest",
+    "courant_samples",
     "diag",
     "fastest",
     "imbalance",
@@ -58,6 +62,7 @@ const TOOLS: [&str; 15] = [
 pub fn run(args: &[String]) -> Result<(), String> {
     match args.first().map(String::as_str) {
         Some("closest") => closest::main(args),
+        Some("courant_samples") => courant_samples::main(args),
         Some("diag") => diag::main(args),
         Some("fastest") => fastest::main(args),
         Some("imbalance") => imbalance::main(args),

@@ -6,9 +6,11 @@
 //! cells are `re (1 + SKIN) / 2` wide and a particle's neighbours are looked for in the 5 x 5
 //! cells around its own (31 % fewer candidates than 3 x 3 cells of the full radius). Every pair
 //! loop checks distances with the particles' current positions, so a pair closer than `re` is
-//! found as long as no particle moved more than `SKIN re / 2` since binning. [`guard_skin`] checks that after
-//! the prediction moves the particles and bins again if it was exceeded (with the Courant and
-//! Mach limits of the paper's cases a step moves a particle by ~0.025 re, so it never is).
+//! found as long as no particle is more than `SKIN re / 2` from where it was binned (its
+//! position then, or with [`Binning::WhenSkinSpent`] a point ahead of it, [`Lead`]).
+//! [`guard_skin`] checks that after the prediction moves the particles and bins again if it
+//! was exceeded (with the Courant and Mach limits of the paper's cases a step moves a particle
+//! by ~0.025 re, so it never is).
 //!
 //! Stage 3 ([`crate::systems::number_density`]) fills [`PairList`], the neighbours within
 //! `re` of every non-ghost particle with their weights, which the later terms of the same step
@@ -151,6 +153,8 @@ pub struct SortScratch {
     /// The particles' columns copied out of the ECS, only when they are stored in more than
     /// one table (else the binning reads the table's own slices).
     copy: ColumnCopy,
+    /// Where each entry is binned when that is ahead of its position ([`Lead`]; query order).
+    lead_at: Vec<DVec2>,
 }
 
 /// What the binning reads of each particle, with the change ticks.
@@ -228,6 +232,8 @@ pub fn bin_particles(
     }
     s.rows_per_table.clear();
     s.rows_per_table.extend(tables.iter().map(|(e, ..)| e.len()));
+    let lead = (params.binning == Binning::WhenSkinSpent)
+        .then(|| Lead { dt: clock.dt, ahead_m: LEAD_FRACTION * (limit - clock.dt * clock.dt * params.gravity.length()).max(0.0) });
     if let [(entity, pos, vel, role, level)] = tables.as_slice() {
         let (entity, pos, vel, role, level): Rows = (entity, pos, vel, role, level);
         // One table (every shipped scene): the sort and the fill read its columns where they
@@ -238,7 +244,7 @@ pub fn bin_particles(
         t.entity_of_query.extend_from_slice(entity);
         ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
         let columns = Columns { entity, role, level, pos, vel };
-        fill_table(t, grid, s, &columns, |l| l.0, |x| x.0, |u| u.0);
+        fill_table(t, grid, s, &columns, |l| l.0, |x| x.0, |u| u.0, lead);
         return;
     }
     // Several tables: each column copied into one, as slices, in parallel when the scene is large.
@@ -281,7 +287,7 @@ pub fn bin_particles(
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     let mut copy = std::mem::take(&mut s.copy);
     let columns = Columns { entity: &copy.entity, role: &copy.role, level: &copy.level, pos: &copy.pos, vel: &copy.vel };
-    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u);
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, lead);
     // The entities in query order go to the table as they are; the copy keeps the table's old
     // array to fill at the next binning.
     std::mem::swap(&mut t.entity_of_query, &mut copy.entity);
@@ -354,7 +360,7 @@ fn bin_at_resumed_positions(t: &mut ParticleTable, grid: &mut CellGrid, s: &mut 
         pos.extend(x.iter().map(|x| x.0));
     }
     let columns = Columns { entity: &entity, role: &role, level: &level, pos: at, vel: &vel };
-    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u);
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, None);
     t.entity_of_query = entity;
     s.rows_per_table.clear();
     s.rows_per_table.extend(tables.iter().map(|(e, ..)| e.len()));
@@ -380,8 +386,30 @@ fn foreseen_move_squared(pos: &[DVec2], vel: &[DVec2], binned_at: &[DVec2], dt: 
         .reduce(|| 0.0, more)
 }
 
+/// Where [`Binning::WhenSkinSpent`] bins a particle: ahead of it along its velocity, `r + (dt +
+/// tau) u`, with `tau` such that the fastest particle is binned `ahead_m` beyond where the
+/// coming prediction takes it. Moving at a steady velocity, that particle then starts its
+/// skin budget `ahead_m` behind its bin and spends it passing through, so the bins last
+/// about `(limit + ahead_m) / (dt |u|)` steps instead of `limit / (dt |u|) - 1` binned where
+/// it is (`limit` half the skin).
+#[derive(Clone, Copy)]
+struct Lead {
+    /// The coming step's time step, s.
+    dt: f64,
+    /// How far beyond its predicted position the fastest particle is binned, m.
+    ahead_m: f64,
+}
+
+/// The fraction of half the skin by which [`Binning::WhenSkinSpent`] bins the fastest
+/// particle ahead ([`Lead`]): the rest is left for what the foresight does not see (a change
+/// of velocity within the window).
+pub const LEAD_FRACTION: f64 = 0.8;
+
 /// The binning proper: each entry's cell (`CellGrid::fit`), the counting sort and the fill of
 /// the table in cell order from `c` (`level`, `pos` and `vel` read through `lv`, `xv`, `uv`).
+/// With `lead` each entry is binned ahead of its position along its velocity ([`Lead`]);
+/// without, where it is.
+#[allow(clippy::too_many_arguments, reason = "the columns and their readers")]
 fn fill_table<L: Sync, P: Sync, V: Sync>(
     t: &mut ParticleTable,
     grid: &mut CellGrid,
@@ -390,9 +418,25 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     lv: impl Fn(&L) -> u8 + Sync,
     xv: impl Fn(&P) -> DVec2 + Sync,
     uv: impl Fn(&V) -> DVec2 + Sync,
+    lead: Option<Lead>,
 ) {
     let n = c.entity.len();
-    grid.fit(c.level, c.pos, &lv, &xv, &mut s.key, &mut s.coords);
+    let mut at = std::mem::take(&mut s.lead_at);
+    at.clear();
+    if let Some(Lead { dt, ahead_m }) = lead {
+        let more = |a: f64, b: f64| if b > a { b } else { a };
+        let fastest = c.vel.par_chunks(BINNING_RUN).map(|us| us.iter().fold(0.0, |m, u| more(m, uv(u).length_squared()))).reduce(|| 0.0, more).sqrt();
+        let lead_s = dt + if fastest > 0.0 { ahead_m / fastest } else { 0.0 };
+        at.resize(n, DVec2::ZERO);
+        at.par_chunks_mut(BINNING_RUN).zip(c.pos.par_chunks(BINNING_RUN).zip(c.vel.par_chunks(BINNING_RUN))).for_each(|(at, (xs, us))| {
+            for (b, (x, u)) in at.iter_mut().zip(xs.iter().zip(us)) {
+                *b = xv(x) + lead_s * uv(u);
+            }
+        });
+        grid.fit(c.level, &at, &lv, &|b: &DVec2| *b, &mut s.key, &mut s.coords);
+    } else {
+        grid.fit(c.level, c.pos, &lv, &xv, &mut s.key, &mut s.coords);
+    }
     counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order);
     grid.builds += 1;
     t.entity.resize(n, Entity::PLACEHOLDER);
@@ -434,7 +478,11 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
                 scatter(role, c.role, order, |r| *r);
                 scatter(level, c.level, order, &lv);
                 scatter(cell, key, order, |k| *k);
-                scatter(binned, c.pos, order, &xv);
+                if at.is_empty() {
+                    scatter(binned, c.pos, order, &xv);
+                } else {
+                    scatter(binned, &at, order, |b| *b);
+                }
             },
         );
     } else {
@@ -458,8 +506,14 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
             let q = q as usize;
             (*e, *r, *l, *x, *u, *k) = (c.entity[q], c.role[q], lv(&c.level[q]), xv(&c.pos[q]), uv(&c.vel[q]), key[q]);
         });
-        t.binned_at.clone_from(&t.pos);
+        if at.is_empty() {
+            t.binned_at.clone_from(&t.pos);
+        } else {
+            t.binned_at.resize(n, DVec2::ZERO);
+            t.binned_at.par_iter_mut().zip(s.entry_of.par_iter()).with_min_len(BINNING_RUN).for_each(|(b, &q)| *b = at[q as usize]);
+        }
     }
+    s.lead_at = at;
     t.predicted_move_m = 0.0;
     if grid.levels.len() > 1 {
         grid.build_counts();
@@ -647,10 +701,16 @@ mod tests {
         schedule.run(w);
         assert_eq!(builds(w), first + 1);
         matches_components(w);
+        // Each slot binned ahead along its velocity (`Lead`): the fastest, the moved
+        // particle, `LEAD_FRACTION` of half the skin beyond where the prediction takes it.
+        let dt = w.resource::<crate::params::SimClock>().dt;
+        let g = w.resource::<MpsParams>().gravity.length();
         let (grid, t) = (w.resource::<CellGrid>(), w.resource::<ParticleTable>());
+        let fastest = t.vel.iter().map(|u| u.length()).fold(0.0, f64::max);
+        let lead_s = dt + LEAD_FRACTION * (0.5 * SKIN * re - dt * dt * g) / fastest;
         for s in 0..t.len() {
-            assert_eq!(t.cell[s], grid.index_in(t.level[s] as usize, t.pos[s]));
-            assert_eq!(t.binned_at[s], t.pos[s]);
+            assert_eq!(t.cell[s], grid.index_in(t.level[s] as usize, t.binned_at[s]));
+            assert!((t.binned_at[s] - (t.pos[s] + lead_s * t.vel[s])).length() < 1e-12 * re, "slot {s}");
         }
         // A despawn: binned again, without it.
         w.despawn(e);
@@ -660,11 +720,14 @@ mod tests {
         assert!(!w.resource::<ParticleTable>().entity.contains(&e));
         // A fast particle: the foresight bins before the step can take it past half the skin.
         let f = w.query::<(Entity, &Role)>().iter(w).find(|(_, r)| **r == Role::Fluid).unwrap().0;
-        let dt = w.resource::<crate::params::SimClock>().dt;
         w.get_mut::<Velocity>(f).unwrap().0 = DVec2::new(0.6 * SKIN * re / dt, 0.0);
         schedule.run(w);
         assert_eq!(builds(w), first + 3);
         matches_components(w);
+        // Binned ahead of it, the bins last: binned where it is, it would spend the skin in
+        // every step.
+        schedule.run(w);
+        assert_eq!(builds(w), first + 3, "binned ahead of the fast particle");
     }
 
     #[test]

@@ -1,0 +1,53 @@
+//! How often a scene completes at a Courant number, over sound speeds that differ from its own
+//! by round-off-sized amounts (physically the same run, numerically a different sample of
+//! the same chaotic impact): `courant_samples SCENE CR N STEP [EveryStep|WhenSkinSpent]
+//! [UNTIL_S]`. Run k of N (k = 1..N) is SCENE at Courant number CR with the sound speed `c +
+//! (k - (N + 1) / 2) STEP` written to seven decimals (as `mrmps run --set
+//! numerics.sound_speed_m_s=...` was given it), 2 threads, to UNTIL_S (default 0.3 s) with
+//! every health guard on; one line a run (completed, or where and why it stopped), then the
+//! count. The binning is the scene's unless named.
+use mrmps_engine::Simulation;
+use mrmps_engine::scene::Binning;
+pub fn main(args: &[String]) {
+    let mut scene = super::scene(&args[1]);
+    let courant: f64 = args[2].parse().unwrap();
+    let n: usize = args[3].parse().unwrap();
+    let step: f64 = args[4].parse().unwrap();
+    match args.get(5).map(String::as_str) {
+        None => {}
+        Some("EveryStep") => scene.numerics.binning = Binning::EveryStep,
+        Some("WhenSkinSpent") => scene.numerics.binning = Binning::WhenSkinSpent,
+        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
+    }
+    let until: f64 = args.get(6).map_or(0.3, |s| s.parse().unwrap());
+    let c0 = scene.numerics.sound_speed_m_s;
+    scene.numerics.courant = courant;
+    println!(
+        "{}: Courant {courant}, {:?}, {n} sound speeds c0 + (k - {}) {step:e} m/s (c0 = {c0}), to {until} s, 2 threads",
+        scene.name,
+        scene.numerics.binning,
+        (n as f64 + 1.0) / 2.0
+    );
+    let mut completed = 0;
+    for k in 1..=n {
+        let c: f64 = format!("{:.7}", c0 + (k as f64 - (n as f64 + 1.0) / 2.0) * step).parse().unwrap();
+        let mut s = scene.clone();
+        s.numerics.sound_speed_m_s = c;
+        let mut sim = Simulation::new(&s, 2).unwrap();
+        let mut stop = None;
+        while sim.time() < until - 1e-12 {
+            if let Err(b) = sim.step() {
+                stop = Some(b.to_string());
+                break;
+            }
+        }
+        match stop {
+            None => {
+                completed += 1;
+                println!("  c = {c:.7} m/s: completed, {} steps", sim.steps());
+            }
+            Some(why) => println!("  c = {c:.7} m/s: {why}"),
+        }
+    }
+    println!("completed {completed} of {n}");
+}
