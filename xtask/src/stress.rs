@@ -11,7 +11,7 @@
 //!   region at the front that is carried into the splash on the far wall;
 //! - the landslide to 2.5 s, which must also end with the slide at rest, its tip on the toe;
 //! - the Courant limit: the dam break at the largest Courant number `check` accepts
-//!   (`scene::MAX_COURANT`, 0.7) to 0.3 s, and a larger one is refused naming the field.
+//!   (`scene::MAX_COURANT`, 0.5, the paper's) to 0.3 s, and a larger one is refused naming the field.
 //!
 //! Each run holds the hard-case bounds of `validation::HardRun::check` (the same as
 //! `tests/hard_cases.rs`): it completes with every health guard on (no non-finite value, no

@@ -64,12 +64,15 @@ fn no_params() -> ron::Value {
     ron::Value::Unit
 }
 
-/// The largest Courant number a scene may ask for (`dt = Cr l0 / c`). Measured 2026-12-14 on
-/// the shipped scenes: the dam break (to 0.3 s) and the still water (2 s) complete at 0.6 and
-/// 0.7; at 0.8 the dam break stops at 0.27 s (a particle faster than sound), at 0.9 both stop
-/// (0.22 s and 0.59 s), at 1.0 within 0.004 s and 0.07 s. `cargo xtask stress` runs the dam
-/// break at this limit.
-pub const MAX_COURANT: f64 = 0.7;
+/// The largest Courant number a scene may ask for (`dt = Cr l0 / c`), the paper's. A run of the
+/// paper dam break to 0.3 s is one sample of a chaotic impact on the far wall, so the limit
+/// is set on many: over sound speeds within 5e-5 m/s of the scene's 35 m/s (`cargo xtask diag
+/// courant_samples scenes/dam_break.ron CR N STEP`, 2026-12-23) it completes in 12 of 12 runs
+/// at 0.5, 11 of 12 at 0.6 and 21 of 30 at 0.7 (the others stop at the impact, a particle
+/// faster than sound or through the wall), with either binning. Until then the limit was 0.7,
+/// set on one run each of the dam break and the still water (2026-12-14; at 0.8 the dam break
+/// stopped at 0.27 s, at 0.9 both). `cargo xtask stress` runs the dam break at this limit.
+pub const MAX_COURANT: f64 = 0.5;
 
 /// Numerical parameters (paper sec. 2 and METHOD.md sec. 1).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -799,7 +802,7 @@ mod tests {
         invalid("free_surface_beta: 0.99", "free_surface_beta: 0.99, free_surface_asymmetry: -0.1", "numerics.free_surface_asymmetry");
         invalid("courant: 0.5", "courant: 0.0", "numerics.courant");
         invalid("courant: 0.5", "courant: 1.01", "numerics.courant");
-        invalid("courant: 0.5", "courant: 0.75", "numerics.courant");
+        invalid("courant: 0.5", "courant: 0.55", "numerics.courant");
         invalid("max_m: (0.1, 0.1)", "max_m: (0.3, 0.1)", "outside the tank");
         invalid("max_m: (0.1, 0.1)", "max_m: (0.105, 0.1)", "not on the lattice");
         invalid("width_m: 0.2", "width_m: 0.2055", "tank.width_m");

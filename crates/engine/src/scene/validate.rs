@@ -32,7 +32,10 @@ impl Scene {
         if !(n.courant > 0.0 && n.courant <= MAX_COURANT) {
             return Err(SceneError::field(
                 "numerics.courant",
-                format!("must be in (0, {MAX_COURANT}] (got {}): above {MAX_COURANT} the explicit step is unstable", n.courant),
+                format!(
+                    "must be in (0, {MAX_COURANT}] (got {}): above {MAX_COURANT} the explicit step is not reliably stable (docs/method-choices.md, \"Time step\")",
+                    n.courant
+                ),
             ));
         }
         finite_pos("numerics.sound_speed_m_s", n.sound_speed_m_s)?;
