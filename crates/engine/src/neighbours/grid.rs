@@ -59,7 +59,7 @@ impl GridLevel {
 /// One uniform grid per resolution level over the domain (a single-resolution scene has one).
 /// Slots are sorted by level, then by cell: `cell_start[c]..cell_start[c + 1]` are the slots of
 /// global cell `c`, and each level's slots are contiguous.
-#[derive(Resource, Debug, Default)]
+#[derive(Resource, Debug, Default, Clone)]
 pub struct CellGrid {
     /// The grids, finest first.
     pub levels: Vec<GridLevel>,

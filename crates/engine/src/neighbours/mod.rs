@@ -770,4 +770,72 @@ mod tests {
         }
         assert_eq!(t.entity_of_query, entity_of_query);
     }
+
+    #[test]
+    fn guard_skins_sort_gives_the_table_a_fill_from_the_components_gives() {
+        // A table sorted in place from its old order (`sort_by_cell`, `guard_skin`'s sort) must
+        // be the one a fill from the components' query order gives at the same positions, ties
+        // in query order and all: the table is a function of the binning positions, whatever
+        // order it was in (what a resumed `WhenSkinSpent` run relies on).
+        let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 2).unwrap();
+        for _ in 0..30 {
+            sim.step().unwrap();
+        }
+        let re = sim.params().re;
+        let w = sim.world_mut();
+        // Every particle moved by up to a cell in a direction of its own (several change cell),
+        // in the table and in its components alike.
+        let moves: Vec<(Entity, DVec2, DVec2)> = {
+            let t = w.resource::<ParticleTable>();
+            (0..t.len())
+                .map(|s| {
+                    let a = s as f64 * 2.399;
+                    let d = 0.6 * re * (s % 7) as f64 / 7.0 * DVec2::new(a.cos(), a.sin());
+                    (t.entity[s], t.pos[s] + d, t.vel[s] + DVec2::new(0.1 * a.sin(), 0.0))
+                })
+                .collect()
+        };
+        for (s, (e, x, u)) in moves.iter().enumerate() {
+            w.get_mut::<Position>(*e).unwrap().0 = *x;
+            w.get_mut::<Velocity>(*e).unwrap().0 = *u;
+            let mut t = w.resource_mut::<ParticleTable>();
+            (t.pos[s], t.vel[s]) = (*x, *u);
+        }
+        let rows: Vec<(Entity, Role, u8, DVec2, DVec2)> =
+            w.query::<(Entity, &Role, &Level, &Position, &Velocity)>().iter(w).map(|(e, r, l, x, u)| (e, *r, l.0, x.0, u.0)).collect();
+        let entity: Vec<Entity> = rows.iter().map(|r| r.0).collect();
+        let role: Vec<Role> = rows.iter().map(|r| r.1).collect();
+        let level: Vec<u8> = rows.iter().map(|r| r.2).collect();
+        let pos: Vec<DVec2> = rows.iter().map(|r| r.3).collect();
+        let vel: Vec<DVec2> = rows.iter().map(|r| r.4).collect();
+        {
+            let copy = |t: &ParticleTable| ParticleTable {
+                entity: t.entity.clone(),
+                role: t.role.clone(),
+                level: t.level.clone(),
+                pos: t.pos.clone(),
+                vel: t.vel.clone(),
+                cell: t.cell.clone(),
+                binned_at: t.binned_at.clone(),
+                slot_of_query: t.slot_of_query.clone(),
+                entity_of_query: t.entity_of_query.clone(),
+                ..Default::default()
+            };
+            let (mut sorted, mut filled) = (copy(w.resource::<ParticleTable>()), ParticleTable::default());
+            let (mut g1, mut g2) = (w.resource::<CellGrid>().clone(), w.resource::<CellGrid>().clone());
+            sort_by_cell(&mut sorted, &mut g1, &mut SortScratch::default());
+            let columns = Columns { entity: &entity, role: &role, level: &level, pos: &pos, vel: &vel };
+            fill_table(&mut filled, &mut g2, &mut SortScratch::default(), &columns, |l| *l, |x| *x, |u| *u, None);
+            assert_ne!(sorted.entity, w.resource::<ParticleTable>().entity, "the moves changed the order");
+            assert_eq!(sorted.entity, filled.entity);
+            assert_eq!(sorted.pos, filled.pos);
+            assert_eq!(sorted.vel, filled.vel);
+            assert_eq!(sorted.role, filled.role);
+            assert_eq!(sorted.level, filled.level);
+            assert_eq!(sorted.cell, filled.cell);
+            assert_eq!(sorted.binned_at, filled.binned_at);
+            assert_eq!(sorted.slot_of_query, filled.slot_of_query);
+            assert_eq!(g1.cell_start, g2.cell_start);
+        }
+    }
 }
