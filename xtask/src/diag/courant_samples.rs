@@ -5,9 +5,12 @@
 //! (k - (N + 1) / 2) STEP` written to seven decimals (as `mrmps run --set
 //! numerics.sound_speed_m_s=...` was given it), 2 threads, to UNTIL_S (default 0.3 s) with
 //! every health guard on; one line a run (completed, or where and why it stopped), then the
-//! count. The binning is the scene's unless named.
+//! count. The binning is the scene's unless named. CR may exceed `scene::MAX_COURANT` (which
+//! these samples set, and which `check` holds every run to): the run is built at the limit and
+//! its Courant number then set to CR.
 use mrmps_engine::Simulation;
-use mrmps_engine::scene::Binning;
+use mrmps_engine::params::{MpsParams, SimClock};
+use mrmps_engine::scene::{Binning, MAX_COURANT};
 pub fn main(args: &[String]) {
     let mut scene = super::scene(&args[1]);
     let courant: f64 = args[2].parse().unwrap();
@@ -21,7 +24,6 @@ pub fn main(args: &[String]) {
     }
     let until: f64 = args.get(6).map_or(0.3, |s| s.parse().unwrap());
     let c0 = scene.numerics.sound_speed_m_s;
-    scene.numerics.courant = courant;
     println!(
         "{}: Courant {courant}, {:?}, {n} sound speeds c0 + (k - {}) {step:e} m/s (c0 = {c0}), to {until} s, 2 threads",
         scene.name,
@@ -33,7 +35,13 @@ pub fn main(args: &[String]) {
         let c: f64 = format!("{:.7}", c0 + (k as f64 - (n as f64 + 1.0) / 2.0) * step).parse().unwrap();
         let mut s = scene.clone();
         s.numerics.sound_speed_m_s = c;
+        // Built at a Courant number `check` accepts, then set to CR: the tool looks past the
+        // limit that these samples set (`scene::MAX_COURANT`), which `check` enforces.
+        s.numerics.courant = courant.min(MAX_COURANT);
         let mut sim = Simulation::new(&s, 2).unwrap();
+        sim.world_mut().resource_mut::<MpsParams>().courant = courant;
+        let dt = sim.world().resource::<MpsParams>().time_step(0.0);
+        sim.world_mut().resource_mut::<SimClock>().dt = dt;
         let mut stop = None;
         while sim.time() < until - 1e-12 {
             if let Err(b) = sim.step() {
