@@ -808,34 +808,33 @@ mod tests {
         let level: Vec<u8> = rows.iter().map(|r| r.2).collect();
         let pos: Vec<DVec2> = rows.iter().map(|r| r.3).collect();
         let vel: Vec<DVec2> = rows.iter().map(|r| r.4).collect();
-        {
-            let copy = |t: &ParticleTable| ParticleTable {
-                entity: t.entity.clone(),
-                role: t.role.clone(),
-                level: t.level.clone(),
-                pos: t.pos.clone(),
-                vel: t.vel.clone(),
-                cell: t.cell.clone(),
-                binned_at: t.binned_at.clone(),
-                slot_of_query: t.slot_of_query.clone(),
-                entity_of_query: t.entity_of_query.clone(),
-                ..Default::default()
-            };
-            let (mut sorted, mut filled) = (copy(w.resource::<ParticleTable>()), ParticleTable::default());
-            let (mut g1, mut g2) = (w.resource::<CellGrid>().clone(), w.resource::<CellGrid>().clone());
-            sort_by_cell(&mut sorted, &mut g1, &mut SortScratch::default());
-            let columns = Columns { entity: &entity, role: &role, level: &level, pos: &pos, vel: &vel };
-            fill_table(&mut filled, &mut g2, &mut SortScratch::default(), &columns, |l| *l, |x| *x, |u| *u, None);
-            assert_ne!(sorted.entity, w.resource::<ParticleTable>().entity, "the moves changed the order");
-            assert_eq!(sorted.entity, filled.entity);
-            assert_eq!(sorted.pos, filled.pos);
-            assert_eq!(sorted.vel, filled.vel);
-            assert_eq!(sorted.role, filled.role);
-            assert_eq!(sorted.level, filled.level);
-            assert_eq!(sorted.cell, filled.cell);
-            assert_eq!(sorted.binned_at, filled.binned_at);
-            assert_eq!(sorted.slot_of_query, filled.slot_of_query);
-            assert_eq!(g1.cell_start, g2.cell_start);
-        }
+        let t = w.resource::<ParticleTable>();
+        let mut sorted = ParticleTable {
+            entity: t.entity.clone(),
+            role: t.role.clone(),
+            level: t.level.clone(),
+            pos: t.pos.clone(),
+            vel: t.vel.clone(),
+            cell: t.cell.clone(),
+            binned_at: t.binned_at.clone(),
+            slot_of_query: t.slot_of_query.clone(),
+            entity_of_query: t.entity_of_query.clone(),
+            ..Default::default()
+        };
+        let mut filled = ParticleTable::default();
+        let (mut g1, mut g2) = (w.resource::<CellGrid>().clone(), w.resource::<CellGrid>().clone());
+        sort_by_cell(&mut sorted, &mut g1, &mut SortScratch::default());
+        let columns = Columns { entity: &entity, role: &role, level: &level, pos: &pos, vel: &vel };
+        fill_table(&mut filled, &mut g2, &mut SortScratch::default(), &columns, |l| *l, |x| *x, |u| *u, None);
+        assert_ne!(sorted.entity, t.entity, "the moves changed the order");
+        assert_eq!(sorted.entity, filled.entity);
+        assert_eq!(sorted.pos, filled.pos);
+        assert_eq!(sorted.vel, filled.vel);
+        assert_eq!(sorted.role, filled.role);
+        assert_eq!(sorted.level, filled.level);
+        assert_eq!(sorted.cell, filled.cell);
+        assert_eq!(sorted.binned_at, filled.binned_at);
+        assert_eq!(sorted.slot_of_query, filled.slot_of_query);
+        assert_eq!(g1.cell_start, g2.cell_start);
     }
 }
