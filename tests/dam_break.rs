@@ -9,7 +9,7 @@
 
 mod common;
 
-use mrmps_engine::validation::{first_probe_series, front_dimensionless, rms_against};
+use mrmps_engine::validation::{first_probe_series, front_dimensionless, mean_series, rms_against, round_off_sound_speeds};
 
 const A: f64 = 0.146;
 const G: f64 = 9.81;
@@ -37,16 +37,26 @@ fn front(scene: &mrmps_engine::scene::Scene) -> Vec<(f64, f64)> {
     first_probe_series(scene, 2, until).unwrap_or_else(|e| panic!("{e}")).series
 }
 
+/// Runs in each round-off ensemble of the multi-resolution test, and the step between their
+/// sound speeds, m/s (`validation::round_off_sound_speeds`: 35 m/s +- 2.3e-5 m/s).
+const ENSEMBLE: usize = 16;
+const ENSEMBLE_STEP_M_S: f64 = 3.1e-6;
+
 /// The multi-resolution dam break (`scenes/dam_break_mr.ron`) at twice the paper's spacing
-/// runs to `T = 3` and follows both the data and the single-resolution front at the same
-/// spacing. It measures (printed; `cargo xtask validate` prints the same figures in its 3.65 mm
-/// row) an RMS against Martin & Moyce of 0.215 and a largest `|Z_MR - Z_SR|` of 0.096
-/// (2026-12-16, with the coarse gradient correction; 0.233 and 0.057 at the paper resolution);
-/// the single-resolution front at this spacing measures 0.216. Bounds: the RMS no worse than
-/// the single-resolution run's at the same spacing plus 0.01 (issue 13's accuracy criterion:
-/// multi-resolution must not cost accuracy), and the deviation below 1.5 times its figure,
-/// 0.144. (Until 2026-12-16 the bounds were 1.5 times the paper-resolution figures before the
-/// correction, 0.297 and 0.233.)
+/// follows both the data and the single-resolution front at the same spacing, judged on the
+/// means of two round-off ensembles: each scene run to `T = 3` at 16 sound speeds that differ
+/// by 3.1e-6 m/s (physically the same run; `cargo xtask diag front_samples
+/// scenes/dam_break_mr.ron,scenes/dam_break.ron 2 16 3.1e-6` prints every run). One run's
+/// figures are samples of a chaotic splash: over these 16 runs the RMS against Martin & Moyce
+/// spreads with a standard deviation of 0.0066 (MR) and 0.0106 (SR), 0.183-0.206 and
+/// 0.174-0.215, and the largest `|Z_MR - Z_SR|` of run k against run k from 0.052 to 0.149
+/// (2026-12-23). The single pair of runs this test compared until then (0.215 against 0.216,
+/// and 0.096) is one draw: of the 16 pairs of run k against run k, 5 fail the RMS bound below
+/// and 1 the deviation bound of then (0.144), for means of the two fronts that differ by
+/// 0.0012 in RMS. The means of 16 runs move about a quarter as much as one run. Bounds, issue 13's accuracy criteria: the mean RMS no worse than
+/// the single-resolution mean plus 0.01 (measured 0.1948 against 0.1936), and the mean
+/// fronts within 0.06 in `Z` of each other over the run (measured 0.019; the bound until then
+/// was 0.144 on one pair of runs).
 /// Before the blended split (`coarse_split: Blended`) the paper-resolution run stopped at
 /// t = 0.09 s.
 #[test]
@@ -56,15 +66,25 @@ fn coarse_multi_resolution_dam_break_follows_the_single_resolution_front() {
     sr.numerics.spacing_m *= 2.0;
     mr.validate().unwrap();
     sr.validate().unwrap();
-    let (f_mr, f_sr) = (front(&mr), front(&sr));
-    let zt = front_dimensionless(&f_mr, A, G);
     let mm = common::asset_xy("martin_moyce_1952_n2_2_front.csv");
-    let (rms, _) = rms_against(&zt, &mm, 3.0).unwrap();
-    let (rms_sr, _) = rms_against(&front_dimensionless(&f_sr, A, G), &mm, 3.0).unwrap();
+    let ensemble = |scene: &mrmps_engine::scene::Scene| {
+        let fronts: Vec<Vec<(f64, f64)>> = round_off_sound_speeds(scene.numerics.sound_speed_m_s, ENSEMBLE, ENSEMBLE_STEP_M_S)
+            .into_iter()
+            .map(|c| {
+                let mut s = scene.clone();
+                s.numerics.sound_speed_m_s = c;
+                front(&s)
+            })
+            .collect();
+        let rms = fronts.iter().map(|f| rms_against(&front_dimensionless(f, A, G), &mm, 3.0).unwrap().0).sum::<f64>() / ENSEMBLE as f64;
+        (mean_series(&fronts), rms)
+    };
+    let ((f_mr, rms), (f_sr, rms_sr)) = (ensemble(&mr), ensemble(&sr));
     let dev = f_mr.iter().zip(&f_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
     println!(
-        "multi-resolution dam break at 2 l0: RMS vs Martin & Moyce {rms:.3} (single resolution {rms_sr:.3}, bound +0.01), max |Z_MR - Z_SR| {dev:.3} (bound 1.5 x 0.096)"
+        "multi-resolution dam break at 2 l0, means of {ENSEMBLE} runs: RMS vs Martin & Moyce {rms:.4} (single resolution {rms_sr:.4}, bound +0.01), max |Z_MR - Z_SR| {dev:.3} (bound 0.06)"
     );
-    assert!(rms < rms_sr + 0.01, "RMS {rms} against the single resolution's {rms_sr}");
-    assert!(dev < 1.5 * 0.096, "max |Z_MR - Z_SR| {dev}");
+    assert!(f_mr.len() == f_sr.len() && (f_mr.last().unwrap().0 * (2.0 * G / A).sqrt()) >= 3.0, "fronts to T = 3");
+    assert!(rms < rms_sr + 0.01, "mean RMS {rms} against the single resolution's {rms_sr}");
+    assert!(dev < 0.06, "max |Z_MR - Z_SR| of the mean fronts {dev}");
 }

@@ -132,6 +132,22 @@ pub struct ProbeRun {
     pub wall_s: f64,
 }
 
+/// Sound speeds of a round-off ensemble: `c0 + (k - (n + 1) / 2) step` for `k = 1..=n`, each
+/// written to seven decimals (as `mrmps run --set numerics.sound_speed_m_s=...` takes them).
+/// With `step` of a few `1e-6` m/s the runs are physically the same (the time step moves by
+/// parts in `1e7`) and numerically different samples of the same chaotic flow: how far a
+/// figure moves across them is how far one run's figure can be trusted.
+pub fn round_off_sound_speeds(c0: f64, n: usize, step: f64) -> Vec<f64> {
+    (1..=n).map(|k| format!("{:.7}", c0 + (k as f64 - (n as f64 + 1.0) / 2.0) * step).parse().unwrap()).collect()
+}
+
+/// The series averaged sample by sample over runs whose probe sampled at the same times (as
+/// a scene's runs at round-off-sized different sound speeds do), to the shortest run's length.
+pub fn mean_series(runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+    let len = runs.iter().map(Vec::len).min().unwrap_or(0);
+    (0..len).map(|i| (runs[0][i].0, runs.iter().map(|r| r[i].1).sum::<f64>() / runs.len() as f64)).collect()
+}
+
 /// Runs `scene` on `threads` threads until `until_s` and returns its first probe's series
 /// (for the dam-break scenes, the surge front `(t_s, x_m)`). A blow-up is an error.
 pub fn first_probe_series(scene: &Scene, threads: usize, until_s: f64) -> Result<ProbeRun, String> {

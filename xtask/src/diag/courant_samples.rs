@@ -11,6 +11,7 @@
 use mrmps_engine::Simulation;
 use mrmps_engine::params::{MpsParams, SimClock};
 use mrmps_engine::scene::{Binning, MAX_COURANT};
+use mrmps_engine::validation::round_off_sound_speeds;
 pub fn main(args: &[String]) {
     let mut scene = super::scene(&args[1]);
     let courant: f64 = args[2].parse().unwrap();
@@ -31,8 +32,7 @@ pub fn main(args: &[String]) {
         (n as f64 + 1.0) / 2.0
     );
     let mut completed = 0;
-    for k in 1..=n {
-        let c: f64 = format!("{:.7}", c0 + (k as f64 - (n as f64 + 1.0) / 2.0) * step).parse().unwrap();
+    for c in round_off_sound_speeds(c0, n, step) {
         let mut s = scene.clone();
         s.numerics.sound_speed_m_s = c;
         // Built at a Courant number `check` accepts, then set to CR: the tool looks past the

@@ -12,6 +12,8 @@
 //! - `pair_stats SCENE T1,T2,...`: pairs per particle and the query order's scatter over a run
 //! - `courant_samples SCENE CR N STEP [BINNING] [UNTIL_S]`: how many of N runs complete at a
 //!   Courant number, the sound speed varied by round-off-sized steps
+//! - `front_samples SCENE[,OTHER] FACTOR N STEP [BINNING]`: the spread of the dam break's front RMS
+//!   against Martin & Moyce over N runs whose sound speeds differ by round-off-sized steps
 //! - `near SCENE X Y T0 T1 [PATH=VALUE ...]`: the fluid particles within `re` of a point every
 //!   step (or, with T0 < 0, the pressure probe's sum and weights there every step)
 //! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
@@ -26,6 +28,7 @@ mod courant_samples;
 #[allow(clippy::module_inception, reason = "the tool is called diag, as before")]
 mod diag;
 mod fastest;
+mod front_samples;
 mod imbalance;
 mod landslide_series;
 mod lattice_gain;
@@ -40,11 +43,12 @@ mod state_hash;
 mod still_metrics;
 
 /// The tools, for the usage line.
-const TOOLS: [&str; 16] = [
+const TOOLS: [&str; 17] = [
     "closest",
     "courant_samples",
     "diag",
     "fastest",
+    "front_samples",
     "imbalance",
     "landslide_series",
     "lattice_gain",
@@ -65,6 +69,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         Some("courant_samples") => courant_samples::main(args),
         Some("diag") => diag::main(args),
         Some("fastest") => fastest::main(args),
+        Some("front_samples") => front_samples::main(args),
         Some("imbalance") => imbalance::main(args),
         Some("landslide_series") => landslide_series::main(args),
         Some("lattice_gain") => lattice_gain::main(args),
