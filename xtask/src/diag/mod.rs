@@ -14,6 +14,8 @@
 //!   Courant number, the sound speed varied by round-off-sized steps
 //! - `front_samples SCENE[,OTHER] FACTOR N STEP [BINNING]`: the spread of the dam break's front RMS
 //!   against Martin & Moyce over N runs whose sound speeds differ by round-off-sized steps
+//! - `hard_samples K N STEP [BINNING]`: how many of N round-off runs of tests/hard_cases.rs's
+//!   layout K meet the hard-case bounds
 //! - `near SCENE X Y T0 T1 [PATH=VALUE ...]`: the fluid particles within `re` of a point every
 //!   step (or, with T0 < 0, the pressure probe's sum and weights there every step)
 //! - `diag`, `fastest`, `rows`, `snapshot`, `closest`: health numbers, fastest particles, row
@@ -29,6 +31,7 @@ mod courant_samples;
 mod diag;
 mod fastest;
 mod front_samples;
+mod hard_samples;
 mod imbalance;
 mod landslide_series;
 mod lattice_gain;
@@ -43,12 +46,13 @@ mod state_hash;
 mod still_metrics;
 
 /// The tools, for the usage line.
-const TOOLS: [&str; 17] = [
+const TOOLS: [&str; 18] = [
     "closest",
     "courant_samples",
     "diag",
     "fastest",
     "front_samples",
+    "hard_samples",
     "imbalance",
     "landslide_series",
     "lattice_gain",
@@ -70,6 +74,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         Some("diag") => diag::main(args),
         Some("fastest") => fastest::main(args),
         Some("front_samples") => front_samples::main(args),
+        Some("hard_samples") => hard_samples::main(args),
         Some("imbalance") => imbalance::main(args),
         Some("landslide_series") => landslide_series::main(args),
         Some("lattice_gain") => lattice_gain::main(args),
