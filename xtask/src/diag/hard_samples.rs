@@ -1,10 +1,10 @@
 //! How far the hard cases' figures move with round-off: `hard_samples K N STEP
 //! [EveryStep|WhenSkinSpent]`. Layout K of `validation::hard_dam_break_layouts` built as
 //! tests/hard_cases.rs builds it (scenes/dam_break_mr.ron at twice its spacing in a tank twice
-//! as high, 40 x 80 lattice cells), run to 0.4 s on 2 threads at N sound speeds `c + (k - (N +
-//! 1) / 2) STEP` (`validation::round_off_sound_speeds`, physically the same run); one line a
-//! run with its figures and whether it meets the hard-case bounds (`HardRun::check`), then the
-//! count that meet them. The binning is the scene's unless named.
+//! as high, 40 x 80 lattice cells), run to 0.4 s on 2 threads at N sound speeds
+//! `c + (k - (N + 1) / 2) STEP` (`validation::round_off_sound_speeds`, physically the same
+//! run); one line a run with its figures and whether it meets the hard-case bounds
+//! (`HardRun::check`), then the count that meet them. The binning is the scene's unless named.
 use mrmps_engine::scene::{Binning, Scene};
 use mrmps_engine::validation::{hard_dam_break_layouts, hard_run, round_off_sound_speeds};
 
