@@ -21,7 +21,11 @@ fn still_water_holds_hydrostatic_pressure_and_level() {
 /// Issue 3: the same bounds with a coarse bottom layer (`scenes/still_water_mr.ron`). It holds
 /// them with the coarse levels' gradient correction (the default, `GradientCorrection::Coarse`):
 /// without it the coarse rows slide sideways while the water settles, the gradient's vertical
-/// gain falls to 0.94 and the probe reads +3.9 % (docs/method-choices.md).
+/// gain falls to 0.94 and the probe reads +3.9 % (docs/method-choices.md). The shipped scene's
+/// surface, 0.96 spacings, is one draw: with the sound speed moved by round-off-sized steps
+/// (`cargo xtask diag still_metrics scenes/still_water_mr.ron 6 3.1e-6`) 3 of 6 runs pass
+/// and the others reach 1.03-1.15 (2026-12-23), so a change that is not bitwise may fail here
+/// by chance; the bound stays.
 #[test]
 fn still_water_with_a_coarse_bottom_layer_holds_the_same_bounds() {
     still_water("still_water_mr.ron");

@@ -27,9 +27,10 @@ pub fn main(args: &[String]) {
                 let level = f.worst_level_m / s.numerics.spacing_m;
                 within += usize::from(level < 1.0);
                 println!(
-                    "c = {c:.7} m/s, {:?}: probe {:+.2} %, surface {level:.2} l0, speed after 1 s {:.3} m/s, momentum at 2 s ({:.2e}, {:.2e}) kg m/s per m",
+                    "c = {c:.7} m/s, {:?}: probe {:+.2} %, surface {level:.2} l0 (worst at {:.2} s), speed after 1 s {:.3} m/s, momentum at 2 s ({:.2e}, {:.2e}) kg m/s per m",
                     s.numerics.binning,
                     100.0 * f.probe_error(),
+                    f.worst_level_at_s,
                     f.max_speed_after_1s,
                     f.momentum.x,
                     f.momentum.y
