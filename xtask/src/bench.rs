@@ -171,8 +171,9 @@ pub fn run_mr(args: &[String]) -> std::result::Result<(), String> {
 /// `cargo xtask bench --whole [--rounds N]`: issue 17's whole run against the benchmark, side by
 /// side: in each round (default 3) the benchmark's 2,000 steps on 2 threads, then `mrmps run
 /// scenes/dam_break.ron --until 0.3 --threads 2` (the program, with its outputs); each round's
-/// ratio of the two rates and their median. Alternating them spreads the machine's drift over
-/// both, which two commands run minutes apart do not.
+/// ratio of the two rates and their median, and the ratio of the fastest round of each.
+/// Alternating them spreads the machine's drift over both, which two commands run minutes
+/// apart do not.
 fn run_whole(args: &[String]) -> std::result::Result<(), String> {
     let (_, rounds) = bench_args(args, None, Some(3))?;
     let root = crate::root();
@@ -181,7 +182,7 @@ fn run_whole(args: &[String]) -> std::result::Result<(), String> {
     let out = std::env::temp_dir().join(format!("mrmps-bench-whole-{}", std::process::id()));
     println!("dam_break: the benchmark (2000 steps after 50, 2 threads) and the whole run to 0.3 s (mrmps run, 2 threads), alternated");
     println!("{:>6} {:>22} {:>22} {:>8}", "round", "bench [p-steps/s]", "whole run [p-steps/s]", "ratio");
-    let mut ratios = Vec::new();
+    let (mut ratios, mut fastest) = (Vec::new(), (0.0f64, 0.0f64));
     for k in 1..=rounds {
         let b = measure(&scene, 2, 2000)?;
         let bench = b.particles as f64 * b.steps as f64 / b.wall;
@@ -199,10 +200,15 @@ fn run_whole(args: &[String]) -> std::result::Result<(), String> {
         let whole = crate::overhead::summary_number(&out.join("summary.json"), "particle_steps_per_s")?;
         println!("{k:>6} {bench:>22.3e} {whole:>22.3e} {:>8.3}", whole / bench);
         ratios.push(whole / bench);
+        fastest = (fastest.0.max(bench), fastest.1.max(whole));
     }
     let _ = std::fs::remove_dir_all(&out);
     ratios.sort_by(f64::total_cmp);
     println!("median ratio whole run / benchmark: {:.3} (issue 17 asks for at least 0.9)", ratios[ratios.len() / 2]);
+    // The machine's slow spells only ever slow a run down, and a 2 s benchmark round can fall
+    // in a quick spell that a 20 s whole run averages away: the fastest round of each is the
+    // other reading of the same rounds.
+    println!("fastest round of each: benchmark {:.3e}, whole run {:.3e} p-steps/s, ratio {:.3}", fastest.0, fastest.1, fastest.1 / fastest.0);
     Ok(())
 }
 

@@ -1,12 +1,12 @@
-//! How far the dam break's front figures move with round-off: `front_samples SCENE[,OTHER]
+//! How far the dam break's front figures move with round-off: `front_samples SCENE[,...,OTHER]
 //! FACTOR N STEP [EveryStep|WhenSkinSpent]`. Run k of N (k = 1..N) is SCENE with its spacing
 //! times FACTOR and the sound speed `c + (k - (N + 1) / 2) STEP` written to seven decimals
 //! (physically the same run), 2 threads, to `T = 3` as tests/dam_break.rs runs it; one line a
 //! run with the RMS of `Z` against Martin & Moyce (`T <= 3`) and the largest `Z`, then the
-//! mean, standard deviation, least and largest RMS. With OTHER (the single-resolution scene a
-//! multi-resolution SCENE is compared with) the same for it, and the largest `|Z - Z_OTHER|`
-//! of each run k against OTHER's run k and of the mean fronts. The binning is the scenes' own
-//! unless named.
+//! mean, standard deviation, least and largest RMS. With several scenes, the last (OTHER, the
+//! single-resolution scene the multi-resolution ones are compared with) is run the same way,
+//! and for each of the others the largest `|Z - Z_OTHER|` of each run k against OTHER's run k
+//! and of the mean fronts. The binning is the scenes' own unless named.
 use mrmps_engine::scene::{Binning, Scene};
 use mrmps_engine::validation::{first_probe_series, front_dimensionless, mean_series, read_xy_csv, rms_against, round_off_sound_speeds};
 
@@ -36,11 +36,14 @@ pub fn main(args: &[String]) {
             samples(&scene, factor, n, step, &data)
         })
         .collect();
-    if let [a, b] = &fronts[..] {
+    let names: Vec<&str> = args[1].split(',').collect();
+    if let Some((b, others)) = fronts.split_last() {
         let dev = |x: &[(f64, f64)], y: &[(f64, f64)]| x.iter().zip(y).map(|((_, p), (_, q))| (p - q).abs() / A).fold(0.0, f64::max);
-        let each: Vec<String> = a.iter().zip(b).map(|(x, y)| format!("{:.3}", dev(x, y))).collect();
-        println!("largest |Z - Z_other| run by run: {}", each.join(" "));
-        println!("largest |Z - Z_other| of the mean fronts: {:.3}", dev(&mean_series(a), &mean_series(b)));
+        for (a, name) in others.iter().zip(&names) {
+            let each: Vec<String> = a.iter().zip(b).map(|(x, y)| format!("{:.3}", dev(x, y))).collect();
+            println!("{name}: largest |Z - Z_other| run by run: {}", each.join(" "));
+            println!("{name}: largest |Z - Z_other| of the mean fronts: {:.3}", dev(&mean_series(a), &mean_series(b)));
+        }
     }
 }
 
