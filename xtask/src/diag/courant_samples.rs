@@ -10,18 +10,15 @@
 //! its Courant number then set to CR.
 use mrmps_engine::Simulation;
 use mrmps_engine::params::{MpsParams, SimClock};
-use mrmps_engine::scene::{Binning, MAX_COURANT};
+use mrmps_engine::scene::MAX_COURANT;
 use mrmps_engine::validation::round_off_sound_speeds;
 pub fn main(args: &[String]) {
     let mut scene = super::scene(&args[1]);
     let courant: f64 = args[2].parse().unwrap();
     let n: usize = args[3].parse().unwrap();
     let step: f64 = args[4].parse().unwrap();
-    match args.get(5).map(String::as_str) {
-        None => {}
-        Some("EveryStep") => scene.numerics.binning = Binning::EveryStep,
-        Some("WhenSkinSpent") => scene.numerics.binning = Binning::WhenSkinSpent,
-        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
+    if let Some(b) = super::binning(args.get(5)) {
+        scene.numerics.binning = b;
     }
     let until: f64 = args.get(6).map_or(0.3, |s| s.parse().unwrap());
     let c0 = scene.numerics.sound_speed_m_s;

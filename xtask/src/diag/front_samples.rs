@@ -7,7 +7,7 @@
 //! single-resolution scene the multi-resolution ones are compared with) is run the same way,
 //! and for each of the others the largest `|Z - Z_OTHER|` of each run k against OTHER's run k
 //! and of the mean fronts. The binning is the scenes' own unless named.
-use mrmps_engine::scene::{Binning, Scene};
+use mrmps_engine::scene::Scene;
 use mrmps_engine::validation::{first_probe_series, front_dimensionless, mean_series, read_xy_csv, rms_against, round_off_sound_speeds};
 
 const A: f64 = 0.146;
@@ -17,12 +17,7 @@ pub fn main(args: &[String]) {
     let factor: f64 = args[2].parse().unwrap();
     let n: usize = args[3].parse().unwrap();
     let step: f64 = args[4].parse().unwrap();
-    let binning = match args.get(5).map(String::as_str) {
-        None => None,
-        Some("EveryStep") => Some(Binning::EveryStep),
-        Some("WhenSkinSpent") => Some(Binning::WhenSkinSpent),
-        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
-    };
+    let binning = super::binning(args.get(5));
     let data = read_xy_csv(&std::fs::read_to_string("assets/martin_moyce_1952_n2_2_front.csv").unwrap()).unwrap();
     let fronts: Vec<Vec<Vec<(f64, f64)>>> = args[1]
         .split(',')

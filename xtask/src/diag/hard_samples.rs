@@ -5,7 +5,7 @@
 //! `c + (k - (N + 1) / 2) STEP` (`validation::round_off_sound_speeds`, physically the same
 //! run); one line a run with its figures and whether it meets the hard-case bounds
 //! (`HardRun::check`), then the count that meet them. The binning is the scene's unless named.
-use mrmps_engine::scene::{Binning, Scene};
+use mrmps_engine::scene::Scene;
 use mrmps_engine::validation::{hard_dam_break_layouts, hard_run, round_off_sound_speeds};
 
 pub fn main(args: &[String]) {
@@ -13,11 +13,8 @@ pub fn main(args: &[String]) {
     let n: usize = args[2].parse().unwrap();
     let step: f64 = args[3].parse().unwrap();
     let mut mr = Scene::load("scenes/dam_break_mr.ron".as_ref()).unwrap();
-    match args.get(4).map(String::as_str) {
-        None => {}
-        Some("EveryStep") => mr.numerics.binning = Binning::EveryStep,
-        Some("WhenSkinSpent") => mr.numerics.binning = Binning::WhenSkinSpent,
-        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
+    if let Some(b) = super::binning(args.get(4)) {
+        mr.numerics.binning = b;
     }
     mr.numerics.spacing_m *= 2.0;
     mr.tank.height_m *= 2.0;

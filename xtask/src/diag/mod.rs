@@ -101,3 +101,15 @@ fn scene(arg: &str) -> mrmps_engine::scene::Scene {
     }
     .unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// A tool's optional BINNING argument (`EveryStep` or `WhenSkinSpent`): `None` keeps the
+/// scene's own.
+fn binning(arg: Option<&String>) -> Option<mrmps_engine::scene::Binning> {
+    use mrmps_engine::scene::Binning;
+    match arg.map(String::as_str) {
+        None => None,
+        Some("EveryStep") => Some(Binning::EveryStep),
+        Some("WhenSkinSpent") => Some(Binning::WhenSkinSpent),
+        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
+    }
+}

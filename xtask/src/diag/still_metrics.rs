@@ -4,15 +4,11 @@
 //! runs at the sound speeds `c + (k - (N + 1) / 2) STEP` (`validation::round_off_sound_speeds`,
 //! physically the same run), one line each, and how many keep the surface within one spacing
 //! (the test's bound); the binning is the scene's unless named.
-use mrmps_engine::scene::Binning;
 use mrmps_engine::validation;
 pub fn main(args: &[String]) {
     let mut scene = super::scene(&args[1]);
-    match args.get(4).map(String::as_str) {
-        None => {}
-        Some("EveryStep") => scene.numerics.binning = Binning::EveryStep,
-        Some("WhenSkinSpent") => scene.numerics.binning = Binning::WhenSkinSpent,
-        Some(other) => panic!("binning {other}: EveryStep or WhenSkinSpent"),
+    if let Some(b) = super::binning(args.get(4)) {
+        scene.numerics.binning = b;
     }
     let speeds = match (args.get(2), args.get(3)) {
         (Some(n), Some(step)) => validation::round_off_sound_speeds(scene.numerics.sound_speed_m_s, n.parse().unwrap(), step.parse().unwrap()),
