@@ -59,6 +59,10 @@ fn coarse_up_to_the_free_surface_completes_past_the_impact() {
     layout(3);
 }
 
+/// One draw of a rare event: with the sound speed moved by round-off-sized steps (`cargo
+/// xtask diag hard_samples 4 12 2.3e-6`, 2026-12-23) 1 of 12 runs splashes at Mach 0.430 and
+/// `n/n0` 1.244, past both bounds (the others 0.138-0.247); so a change that is not bitwise may
+/// fail here by chance. The bounds stay.
 #[test]
 fn coarse_front_carried_into_the_splash_completes_past_the_impact() {
     layout(4);
