@@ -9,7 +9,7 @@
 
 mod common;
 
-use mrmps_engine::validation::{first_probe_series, front_dimensionless, mean_series, rms_against, round_off_sound_speeds};
+use mrmps_engine::validation::{first_probe_series, front_dimensionless, largest_front_distance, mean_series, rms_against, round_off_sound_speeds};
 
 const A: f64 = 0.146;
 const G: f64 = 9.81;
@@ -80,7 +80,7 @@ fn coarse_multi_resolution_dam_break_follows_the_single_resolution_front() {
         (mean_series(&fronts), rms)
     };
     let ((f_mr, rms), (f_sr, rms_sr)) = (ensemble(&mr), ensemble(&sr));
-    let dev = f_mr.iter().zip(&f_sr).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max);
+    let dev = largest_front_distance(&f_mr, &f_sr, A);
     println!(
         "multi-resolution dam break at 2 l0, means of {ENSEMBLE} runs: RMS vs Martin & Moyce {rms:.4} (single resolution {rms_sr:.4}, bound +0.01), max |Z_MR - Z_SR| {dev:.3} (bound 0.06)"
     );

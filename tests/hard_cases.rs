@@ -12,9 +12,9 @@
 
 mod common;
 
-use mrmps_engine::validation::{hard_dam_break_layouts, hard_run};
+use mrmps_engine::validation::{hard_run, hard_test_layouts};
 
-/// Runs layout `k` of `hard_dam_break_layouts` at twice the paper's spacing to 0.4 s and
+/// Runs layout `k` of `validation::hard_test_layouts` (twice the paper's spacing) to 0.4 s and
 /// holds it to the hard-case bounds (`validation::HARD_MAX_MACH`, `HARD_MAX_N_RATIO`).
 fn layout(k: usize) {
     layout_with(k, &[]);
@@ -22,12 +22,10 @@ fn layout(k: usize) {
 
 /// [`layout`] with `overrides` applied to `scenes/dam_break_mr.ron` first.
 fn layout_with(k: usize, overrides: &[mrmps_engine::overrides::Override]) {
-    let (mut mr, _) =
-        mrmps_engine::scene::Scene::load_with(&common::root().join("scenes/dam_break_mr.ron"), overrides).unwrap_or_else(|e| panic!("{e}"));
-    mr.numerics.spacing_m *= 2.0;
-    // Walls twice the paper's height: the jet up the far wall tops the paper's at about 0.4 s.
-    mr.tank.height_m *= 2.0;
-    let scene = hard_dam_break_layouts(&mr, 40, 80).swap_remove(k);
+    let (mr, _) = mrmps_engine::scene::Scene::load_with(&common::root().join("scenes/dam_break_mr.ron"), overrides).unwrap_or_else(|e| panic!("{e}"));
+    // Twice the spacing, walls twice the paper's height: the jet up the far wall tops the
+    // paper's at about 0.4 s.
+    let scene = hard_test_layouts(&mr).swap_remove(k);
     scene.validate().unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let run = hard_run(&scene, 2, 0.4).unwrap();
     println!("{}: {}", scene.name, run.figures());

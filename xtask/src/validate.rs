@@ -3,7 +3,9 @@
 //! with the overrides on its runs).
 
 use mrmps_engine::scene::Scene;
-use mrmps_engine::validation::{best_time_shift, first_probe_series, front_dimensionless, interpolate, read_xy_csv, rms_against};
+use mrmps_engine::validation::{
+    best_time_shift, first_probe_series, front_dimensionless, interpolate, largest_front_distance, read_xy_csv, rms_against,
+};
 use std::fmt::Write as _;
 
 /// Water column width `a`, m (METHOD.md sec. 3).
@@ -30,11 +32,6 @@ fn lead_range(sim: &[(f64, f64)], data: &[(f64, f64)], from: f64) -> (f64, f64) 
         .filter(|(t, _)| (from..=T_MAX).contains(t))
         .filter_map(|&(t, z)| interpolate(sim, t).map(|zs| zs - z))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)))
-}
-
-/// Largest distance in `Z` between two front series `(t_s, x_m)` sampled at the same times.
-fn largest_distance(front: &[(f64, f64)], other: &[(f64, f64)]) -> f64 {
-    front.iter().zip(other).map(|((_, a), (_, b))| (a - b).abs() / A).fold(0.0, f64::max)
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
@@ -143,7 +140,7 @@ fn paper_and_multi_resolution(root: &std::path::Path, (mm, ko): &Experiments) ->
             let zt = front_dimensionless(&front, A, G);
             let (rm, _) = rms_against(&zt, mm, T_MAX)?;
             let (rk, _) = rms_against(&zt, ko, T_MAX)?;
-            let dev = largest_distance(&front, front_sr);
+            let dev = largest_front_distance(&front, front_sr, A);
             println!("{:>10.4} {:>10} {:>8} {:>9.1} {:>14.3} {:>14.3} {:>16.3}", s_mr.numerics.spacing_m * 1e3, particles, steps, wall, rm, rk, dev);
         }
     }
@@ -175,7 +172,7 @@ fn continuity(root: &std::path::Path, (mm, ko): &Experiments, sets: &[mrmps_engi
                 "-".to_string()
             }
             Some(f) => {
-                format!("{:.3}", largest_distance(&front, f))
+                format!("{:.3}", largest_front_distance(&front, f, A))
             }
         };
         println!("{name:>20} {particles:>10} {steps:>8} {wall:>9.1} {rm:>14.3} {rk:>14.3} {:>14.3}, {am:.3} {dev:>16}", sm);

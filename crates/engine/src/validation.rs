@@ -148,6 +148,12 @@ pub fn mean_series(runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
     (0..len).map(|i| (runs[0][i].0, runs.iter().map(|r| r[i].1).sum::<f64>() / runs.len() as f64)).collect()
 }
 
+/// Largest distance in `Z = x / a` between two front series `(t_s, x_m)` sampled at the same
+/// times (as the dam-break scenes' fronts at one spacing are), over the shorter of the two.
+pub fn largest_front_distance(front: &[(f64, f64)], other: &[(f64, f64)], a: f64) -> f64 {
+    front.iter().zip(other).map(|((_, p), (_, q))| (p - q).abs() / a).fold(0.0, f64::max)
+}
+
 /// Runs `scene` on `threads` threads until `until_s` and returns its first probe's series
 /// (for the dam-break scenes, the surge front `(t_s, x_m)`). A blow-up is an error.
 pub fn first_probe_series(scene: &Scene, threads: usize, until_s: f64) -> Result<ProbeRun, String> {
@@ -626,6 +632,16 @@ pub fn with_layout(scene: &Scene, name: &str, levels: &[u32], blocks: &[LatticeB
         })
         .collect();
     s
+}
+
+/// The hard-case layouts of tests/hard_cases.rs (and `cargo xtask diag hard_samples`): `mr`
+/// (scenes/dam_break_mr.ron) at twice its spacing in a tank twice as high (the jet up the far
+/// wall tops the paper's walls at about 0.4 s), a column of 40 x 80 spacings.
+pub fn hard_test_layouts(mr: &Scene) -> Vec<Scene> {
+    let mut mr = mr.clone();
+    mr.numerics.spacing_m *= 2.0;
+    mr.tank.height_m *= 2.0;
+    hard_dam_break_layouts(&mr, 40, 80)
 }
 
 /// The multi-resolution dam-break layouts of the hard cases for a column `w x h` spacings wide

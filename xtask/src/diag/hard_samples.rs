@@ -1,12 +1,12 @@
 //! How far the hard cases' figures move with round-off: `hard_samples K N STEP
-//! [EveryStep|WhenSkinSpent]`. Layout K of `validation::hard_dam_break_layouts` built as
-//! tests/hard_cases.rs builds it (scenes/dam_break_mr.ron at twice its spacing in a tank twice
-//! as high, 40 x 80 lattice cells), run to 0.4 s on 2 threads at N sound speeds
+//! [EveryStep|WhenSkinSpent]`. Layout K of tests/hard_cases.rs
+//! (`validation::hard_test_layouts`: scenes/dam_break_mr.ron at twice its spacing in a tank
+//! twice as high), run to 0.4 s on 2 threads at N sound speeds
 //! `c + (k - (N + 1) / 2) STEP` (`validation::round_off_sound_speeds`, physically the same
 //! run); one line a run with its figures and whether it meets the hard-case bounds
 //! (`HardRun::check`), then the count that meet them. The binning is the scene's unless named.
 use mrmps_engine::scene::Scene;
-use mrmps_engine::validation::{hard_dam_break_layouts, hard_run, round_off_sound_speeds};
+use mrmps_engine::validation::{hard_run, hard_test_layouts, round_off_sound_speeds};
 
 pub fn main(args: &[String]) {
     let k: usize = args[1].parse().unwrap();
@@ -16,9 +16,7 @@ pub fn main(args: &[String]) {
     if let Some(b) = super::binning(args.get(4)) {
         mr.numerics.binning = b;
     }
-    mr.numerics.spacing_m *= 2.0;
-    mr.tank.height_m *= 2.0;
-    let scene = hard_dam_break_layouts(&mr, 40, 80).swap_remove(k);
+    let scene = hard_test_layouts(&mr).swap_remove(k);
     scene.validate().unwrap();
     println!(
         "{}, {:?}, {n} sound speeds c0 + (k - {}) {step:e} m/s (c0 = {}), to 0.4 s, 2 threads",
