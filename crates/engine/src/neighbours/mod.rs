@@ -75,8 +75,21 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
     // Each cell's end (the running sum in a register: `cell_start[c + 1] += cell_start[c]`
     // waits on the store of the element before at each cell, most of the sort's time over
     // tens of thousands of cells: 150 -> 60 us a sort of the paper dam break, 1 thread).
-    let mut run = 0;
-    for c in cell_start[..cells].iter_mut() {
+    // Eight cells at a time, and a run of eight empty cells (most of the window: the paper dam
+    // break's water and walls fill a quarter of its 43,808 cells) as one test and one fill.
+    let mut run = 0u32;
+    let (eights, rest) = cell_start[..cells].as_chunks_mut::<8>();
+    for e in eights {
+        if e.iter().fold(0, |a, c| a | c) == 0 {
+            *e = [run; 8];
+        } else {
+            for c in e {
+                run += *c;
+                *c = run;
+            }
+        }
+    }
+    for c in rest {
         run += *c;
         *c = run;
     }
@@ -468,20 +481,24 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
         let key = &s.key;
         let (entity, role, level, cell, binned) = (&mut t.entity, &mut t.role, &mut t.level, &mut t.cell, &mut t.binned_at);
         let (pos, vel) = (&mut t.pos, &mut t.vel);
+        // Binned where they are, the slots' binning positions are their positions: a copy of
+        // the sorted array in order, not a second scatter.
+        let (here, ahead) = if at.is_empty() { (Some(binned), None) } else { (None, Some((binned, &at))) };
         rayon::join(
             || {
                 scatter(pos, c.pos, order, &xv);
-                scatter(vel, c.vel, order, &uv);
+                if let Some(binned) = here {
+                    binned.copy_from_slice(pos);
+                }
+                scatter(role, c.role, order, |r| *r);
             },
             || {
+                scatter(vel, c.vel, order, &uv);
                 scatter(entity, c.entity, order, |e| *e);
-                scatter(role, c.role, order, |r| *r);
                 scatter(level, c.level, order, &lv);
                 scatter(cell, key, order, |k| *k);
-                if at.is_empty() {
-                    scatter(binned, c.pos, order, &xv);
-                } else {
-                    scatter(binned, &at, order, |b| *b);
+                if let Some((binned, at)) = ahead {
+                    scatter(binned, at, order, |b| *b);
                 }
             },
         );

@@ -13,11 +13,18 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
     let dt = clock.dt;
     let k = -dt / params.rho0;
     let t = &mut *table;
-    t.pos.par_iter_mut().zip(t.vel.par_iter_mut()).zip(t.grad_p.par_iter()).zip(t.role.par_iter()).for_each(|(((x, u), g), role)| {
-        if *role == Role::Fluid {
-            let du = *g * k;
-            *u += du;
-            *x += du * dt;
+    // In runs of `RUN` slots, each a plain loop, as the other walks over the table: the four
+    // columns zipped slot by slot in rayon's own splitting took 26 us a step of the paper dam
+    // break on two threads against 16-17 us so (an instrumented run to 0.1 s; issue 17).
+    const RUN: usize = 4096;
+    let runs = t.pos.par_chunks_mut(RUN).zip(t.vel.par_chunks_mut(RUN)).zip(t.grad_p.par_chunks(RUN).zip(t.role.par_chunks(RUN)));
+    runs.for_each(|((xs, us), (gs, roles))| {
+        for (((x, u), g), role) in xs.iter_mut().zip(us.iter_mut()).zip(gs).zip(roles) {
+            if *role == Role::Fluid {
+                let du = *g * k;
+                *u += du;
+                *x += du * dt;
+            }
         }
     });
 }
