@@ -465,12 +465,27 @@ mod tests {
             wall_height: 0.5,
             wall_tolerance: 0.01,
         };
-        for n in [5_000, BINNING_RUN + 12_345] {
-            let (level, pos) = scatter(n);
-            let mut grid = CellGrid::for_domain(&domain, &[0.004, 0.008, 0.016]);
+        // Three levels, and one (its own path, `fit_one_level`): inside the domain (a window
+        // away from the lattice's edges), and with points outside it (and a NaN) that clamp to
+        // its edge cells.
+        let three = &[0.004, 0.008, 0.016][..];
+        for (n, radii, outside) in
+            [(5_000, three, false), (BINNING_RUN + 12_345, three, false), (5_000, &[0.004], false), (BINNING_RUN + 12_345, &[0.004], true)]
+        {
+            let (mut level, mut pos) = scatter(n);
+            if radii.len() == 1 {
+                level.fill(0);
+            }
+            if outside {
+                pos[7] = DVec2::new(-0.3, 0.2);
+                pos[n / 2] = DVec2::new(1.7, 0.9);
+                pos[n - 3] = DVec2::new(f64::NAN, 0.1);
+            }
+            let mut grid = CellGrid::for_domain(&domain, radii);
             let (mut keys, mut coords) = (Vec::new(), Vec::new());
             grid.fit(&level, &pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut keys, &mut coords);
-            for l in 0..3 {
+            assert_eq!(grid.levels[0].offset.0 == 0, outside, "{n} slots, {} level(s)", radii.len());
+            for l in 0..radii.len() {
                 let g = grid.levels[l];
                 let cells: Vec<(u32, u32)> = pos.iter().zip(&level).filter(|(_, k)| **k as usize == l).map(|(p, _)| g.lattice_coords(*p)).collect();
                 let lo = cells.iter().fold((u32::MAX, u32::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));

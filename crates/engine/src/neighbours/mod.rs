@@ -600,6 +600,27 @@ mod tests {
     use crate::scene::{Scene, tests_support::SMALL};
     use bevy_ecs::system::RunSystemOnce;
 
+    /// The counting sort against a plain stable sort, on keys spread sparsely over a cell count
+    /// that is not a multiple of eight (runs of empty cells, a partial last chunk) and dense
+    /// in a few cells: each cell's start and each entry's sorted position.
+    #[test]
+    fn the_counting_sort_is_a_stable_sort_by_cell() {
+        for cells in [1usize, 7, 8, 43_813] {
+            let keys: Vec<u32> = (0..5_000u64).map(|k| ((k * k * 2_654_435_761 + k / 3) % (cells as u64).min(1 + k % 97 * 450)) as u32).collect();
+            let (mut start, mut at) = (Vec::new(), Vec::new());
+            counting_sort(&keys, cells, &mut start, &mut at);
+            let mut order: Vec<usize> = (0..keys.len()).collect();
+            order.sort_by_key(|&k| keys[k]);
+            for (slot, &k) in order.iter().enumerate() {
+                assert_eq!(at[k] as usize, slot, "{cells} cells, entry {k}");
+            }
+            assert_eq!(start.len(), cells + 1);
+            for (c, &first) in start.iter().enumerate() {
+                assert_eq!(first as usize, keys.iter().filter(|&&k| (k as usize) < c).count(), "{cells} cells, cell {c}");
+            }
+        }
+    }
+
     /// The binning's contract, whether the particles sit in one ECS table (it reads the
     /// table's own columns) or in several (it copies them into one first): every slot holds
     /// its particle's values, the slots are in cell order and, within a cell, in query order
