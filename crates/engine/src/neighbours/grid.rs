@@ -114,10 +114,6 @@ impl CellGrid {
         let run = binning_run(pos.len());
         let n = self.levels.len();
         coords.resize(pos.len(), (0, 0));
-        if n == 1 {
-            self.fit_one_level(pos, xv, keys, coords, run);
-            return;
-        }
         let levels = &self.levels;
         // The lattice cells, then each level's lowest and highest cells in passes of their own:
         // extremes kept per level in the cell pass were a chain through memory from one slot
@@ -193,47 +189,6 @@ impl CellGrid {
         };
         let runs = keys.par_chunks_mut(run).zip(level.par_chunks(run).zip(coords.par_chunks(run)));
         runs.for_each(|(ks, (ls, cs))| global_cells(ks, ls, cs));
-    }
-
-    /// [`CellGrid::fit`] of a single-resolution scene: the lattice cells and their box in one
-    /// pass (the box in registers), then the keys in the window, which holds every cell, so
-    /// that they need no clamp (the same keys as [`GridLevel::global_cell`] gives). The two
-    /// passes and the separate walk for the box took 120-146 us a fit of the paper dam break on
-    /// one thread.
-    fn fit_one_level<P: Sync>(&mut self, pos: &[P], xv: &(impl Fn(&P) -> DVec2 + Sync), keys: &mut Vec<u32>, coords: &mut [(u32, u32)], run: usize) {
-        use rayon::prelude::*;
-        type Box = (u32, u32, u32, u32);
-        let g = self.levels[0];
-        let merge = |a: Box, b: Box| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3));
-        let none: Box = (u32::MAX, u32::MAX, 0, 0);
-        let (x0, y0, x1, y1) = coords
-            .par_chunks_mut(run)
-            .zip(pos.par_chunks(run))
-            .map(|(out, ps)| {
-                let mut b = none;
-                for (c, p) in out.iter_mut().zip(ps) {
-                    let (x, y) = g.lattice_coords(xv(p));
-                    *c = (x, y);
-                    b = merge(b, (x, y, x, y));
-                }
-                b
-            })
-            .reduce(|| none, merge);
-        let g = &mut self.levels[0];
-        if x0 == u32::MAX {
-            (g.offset, g.nx, g.ny) = ((0, 0), 1, 1);
-        } else {
-            (g.offset, g.nx, g.ny) = ((x0, y0), x1 - x0 + 1, y1 - y0 + 1);
-        }
-        g.first = 0;
-        let (ox, oy, nx) = (g.offset.0, g.offset.1, g.nx);
-        self.cell_start.resize((g.nx * g.ny) as usize + 1, 0);
-        keys.resize(pos.len(), 0);
-        keys.par_chunks_mut(run).zip(coords.par_chunks(run)).for_each(|(ks, cs)| {
-            for (k, &(x, y)) in ks.iter_mut().zip(cs) {
-                *k = (y - oy) * nx + (x - ox);
-            }
-        });
     }
 
     /// Rebuilds [`CellGrid::counts`] from the cell ranges (multi-resolution scenes only).
@@ -465,9 +420,8 @@ mod tests {
             wall_height: 0.5,
             wall_tolerance: 0.01,
         };
-        // Three levels, and one (its own path, `fit_one_level`): inside the domain (a window
-        // away from the lattice's edges), and with points outside it (and a NaN) that clamp to
-        // its edge cells.
+        // Three levels, and one: inside the domain (a window away from the lattice's edges),
+        // and with points outside it (and a NaN) that clamp to its edge cells.
         let three = &[0.004, 0.008, 0.016][..];
         for (n, radii, outside) in
             [(5_000, three, false), (BINNING_RUN + 12_345, three, false), (5_000, &[0.004], false), (BINNING_RUN + 12_345, &[0.004], true)]
