@@ -29,20 +29,42 @@ pub struct GridLevel {
     pub offset: (u32, u32),
 }
 
+/// `2^52`: adding it to a float in `[0, 2^51)` rounds that to a whole number held in the low
+/// bits of the sum's mantissa.
+const ROUNDING: f64 = 4_503_599_627_370_496.0;
+
+/// `min(trunc(q), last)` for `q` clamped below at 0 (a NaN counting as 0, infinity as `last`):
+/// what `(q.max(0.0) as u32).min(last)` gives, in float operations and one integer subtraction
+/// that compile to vector instructions, where the saturating cast `as u32` is a scalar
+/// sequence per value (the lattice cells of the paper dam break 36 -> 23 us a fit on one
+/// thread; issue 17). The clamp to `last` comes first (`last` is whole, so it commutes with
+/// the truncation); `q + 2^52` rounds to the nearest whole number, which is one too many when
+/// it rounded up.
+#[inline]
+fn whole_cells(q: f64, last: u32) -> u32 {
+    let q = q.max(0.0).min(last as f64);
+    let rounded = q + ROUNDING;
+    (rounded.to_bits() as u32).wrapping_sub((rounded - ROUNDING > q) as u32)
+}
+
 impl GridLevel {
     /// Coordinates of `p` on the domain lattice, clamped to it (particles outside the domain
     /// still bin; the health check stops the run for them).
     #[inline]
     fn lattice_coords(&self, p: DVec2) -> (u32, u32) {
         let q = (p - self.origin) / self.cell;
-        ((q.x.max(0.0) as u32).min(self.full.0 - 1), (q.y.max(0.0) as u32).min(self.full.1 - 1))
+        (whole_cells(q.x, self.full.0.saturating_sub(1)), whole_cells(q.y, self.full.1.saturating_sub(1)))
     }
 
     /// Global cell of the domain lattice's cell `(cx, cy)`, clamped to the window.
     #[inline]
     fn global_cell(&self, cx: u32, cy: u32) -> u32 {
-        let (x, y) = (cx.saturating_sub(self.offset.0).min(self.nx - 1), cy.saturating_sub(self.offset.1).min(self.ny - 1));
-        self.first + y * self.nx + x
+        let (x, y) =
+            (cx.saturating_sub(self.offset.0).min(self.nx.saturating_sub(1)), cy.saturating_sub(self.offset.1).min(self.ny.saturating_sub(1)));
+        // At most the window's last cell, whose number the fit computed with checks: wrapping
+        // arithmetic rather than the checked form that the crate's release build gives `+`
+        // and `*` (a third of the fit on the paper dam break; issue 17).
+        self.first.wrapping_add(y.wrapping_mul(self.nx)).wrapping_add(x)
     }
 
     /// Window cell coordinates of `p`, clamped to the window. Every slot of the level lies in
@@ -404,6 +426,26 @@ mod tests {
                 (l, DVec2::new(x, 0.05 + 0.4 * next()))
             })
             .unzip()
+    }
+
+    /// The lattice coordinate in float operations is the saturating cast's, bit for bit: on
+    /// whole numbers and their neighbours either side, halves (where rounding to the nearest
+    /// goes up or to even), values past the last cell, below zero, signed zeros, NaN and the
+    /// infinities, and a dense sweep.
+    #[test]
+    fn whole_cells_is_the_clamped_truncation() {
+        let cast = |q: f64, last: u32| (q.max(0.0) as u32).min(last);
+        let mut values = vec![0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0, -0.5, 1e300, -1e300, f64::MIN_POSITIVE];
+        for k in 0..300u32 {
+            let v = k as f64;
+            values.extend([v, v + 0.5, v - 0.5, v + 0.25, v + 0.75, v.next_up(), v.next_down(), (v + 0.5).next_down(), (v + 0.5).next_up()]);
+        }
+        values.extend((0..100_000).map(|k| k as f64 * 0.003_141_592_653_589_793));
+        for last in [0u32, 1, 7, 255, 291, 100_000] {
+            for &q in &values {
+                assert_eq!(whole_cells(q, last), cast(q, last), "q = {q:e} ({:#x}), last = {last}", q.to_bits());
+            }
+        }
     }
 
     #[test]

@@ -69,8 +69,12 @@ pub fn binning_run(n: usize) -> usize {
 fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_at: &mut Vec<u32>) {
     cell_start.clear();
     cell_start.resize(cells + 1, 0);
+    // The counts and sums below are at most `keys.len()`, a table's slot count, which fits a
+    // `u32` (slots are `u32` everywhere): wrapping arithmetic in the sort's three loops, not
+    // the checked form that the crate's release build gives `+=` and `-=`.
     for &k in keys {
-        cell_start[k as usize] += 1;
+        let c = &mut cell_start[k as usize];
+        *c = c.wrapping_add(1);
     }
     // Each cell's end (the running sum in a register: `cell_start[c + 1] += cell_start[c]`
     // waits on the store of the element before at each cell, most of the sort's time over
@@ -84,13 +88,13 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
             *e = [run; 8];
         } else {
             for c in e {
-                run += *c;
+                run = run.wrapping_add(*c);
                 *c = run;
             }
         }
     }
     for c in rest {
-        run += *c;
+        run = run.wrapping_add(*c);
         *c = run;
     }
     cell_start[cells] = run;
@@ -101,7 +105,7 @@ fn counting_sort(keys: &[u32], cells: usize, cell_start: &mut Vec<u32>, sorted_a
     sorted_at.resize(keys.len(), 0);
     for (at, &k) in sorted_at.iter_mut().zip(keys).rev() {
         let end = &mut cell_start[k as usize];
-        *end -= 1;
+        *end = end.wrapping_sub(1);
         *at = *end;
     }
 }
@@ -479,6 +483,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
         }
         t.binned_at.resize(n, DVec2::ZERO);
         let key = &s.key;
+        let one_level = grid.levels.len() == 1;
         let (entity, role, level, cell, binned) = (&mut t.entity, &mut t.role, &mut t.level, &mut t.cell, &mut t.binned_at);
         let (pos, vel) = (&mut t.pos, &mut t.vel);
         // Binned where they are, the slots' binning positions are their positions: a copy of
@@ -495,7 +500,12 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
             || {
                 scatter(vel, c.vel, order, &uv);
                 scatter(entity, c.entity, order, |e| *e);
-                scatter(level, c.level, order, &lv);
+                if one_level {
+                    // One grid: every particle is on level 0 (the fit bins them all there).
+                    level.fill(0);
+                } else {
+                    scatter(level, c.level, order, &lv);
+                }
                 scatter(cell, key, order, |k| *k);
                 if let Some((binned, at)) = ahead {
                     scatter(binned, at, order, |b| *b);
