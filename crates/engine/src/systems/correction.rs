@@ -32,11 +32,11 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
 /// Writes the table back into the components (positions, velocities, pressure, number density,
 /// free-surface flag), table by table of the ECS storage: the `k`-th particle of the query is
 /// the one binned into slot `slot_of_query[k]` (the same order
-/// [`crate::neighbours::bin_particles`] read them in). Each table of the storage first checks
-/// that its particles are the ones binned there (its entities against `entity_of_query`, read
-/// in order), then gathers one column at a time: a row's five values gathered together queued
-/// their scattered loads behind each other (the paper dam break, one thread: 153-165 us a step
-/// that way, 80-92 us so).
+/// [`crate::neighbours::bin_particles`] read them in). Each table of the storage is split
+/// between the threads in runs of rows; each run first checks that its particles are the ones
+/// binned there (its entities against `entity_of_query`), then gathers one column at a time: a
+/// row's five values gathered together queued their scattered loads behind each other (the
+/// paper dam break, one thread: 153-165 us a step that way, 80-92 us so).
 pub fn write_back(
     table: Res<ParticleTable>,
     mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
@@ -59,13 +59,12 @@ pub fn write_back(
         };
         first += rows;
         let r = run(rows);
-        // Every row's particle is the one binned there (else the particle set changed within
-        // the step and nothing is written here).
-        in_order = t.entity_of_query.get(first - rows..first) == Some(entities);
-        if !in_order {
+        let Some(binned) = t.entity_of_query.get(first - rows..first) else {
+            in_order = false;
             break;
-        }
+        };
         let columns = (
+            (entities.par_chunks(r), binned.par_chunks(r)),
             slots.par_chunks(r),
             x.bypass_change_detection().par_chunks_mut(r),
             u.bypass_change_detection().par_chunks_mut(r),
@@ -73,13 +72,28 @@ pub fn write_back(
             n.bypass_change_detection().par_chunks_mut(r),
             fs.bypass_change_detection().par_chunks_mut(r),
         );
-        columns.into_par_iter().for_each(|(s, x, u, p, n, fs)| {
-            gather(x, s, &t.pos, |x, v| x.0 = v);
-            gather(u, s, &t.vel, |u, v| u.0 = v);
-            gather(p, s, &t.p, |p, v| p.0 = v);
-            gather(n, s, &t.n, |n, v| n.0 = v);
-            gather(fs, s, &t.free_surface, |fs, v| fs.0 = v);
-        });
+        // Each task first checks that its rows' particles are the ones binned there (else the
+        // particle set changed within the step and its rows are left to the slow path below),
+        // so the check of every entity is split between the threads like the copy (it was a
+        // serial comparison of the whole column before the gathers). Rows of a task that
+        // passed are its binned particles', which the slow path would write the same.
+        in_order = columns
+            .into_par_iter()
+            .map(|((es, binned), s, x, u, p, n, fs)| {
+                if es != binned {
+                    return false;
+                }
+                gather(x, s, &t.pos, |x, v| x.0 = v);
+                gather(u, s, &t.vel, |u, v| u.0 = v);
+                gather(p, s, &t.p, |p, v| p.0 = v);
+                gather(n, s, &t.n, |n, v| n.0 = v);
+                gather(fs, s, &t.free_surface, |fs, v| fs.0 = v);
+                true
+            })
+            .reduce(|| true, |a, b| a & b);
+        if !in_order {
+            break;
+        }
     }
     if !in_order || first != t.len() {
         // Only if something changed the particle set within the step: slower but correct.
@@ -111,11 +125,18 @@ mod tests {
     /// binned (the gathers) or the particle set changed since: one despawned (the query is
     /// shorter), or one despawned and another spawned in its table (as long as before, its
     /// rows in another order). Each slot's values are distinct, so that a row written from
-    /// another slot shows.
+    /// another slot shows. On a small scene (one task of rows) and on one of 11,818 particles
+    /// on two threads (two tasks, each checking its own rows), the particle despawned early or
+    /// late in the query (so that one task's rows still match and are gathered, the other's
+    /// are left to the slow path).
     #[test]
     fn write_back_gives_each_particle_its_own_slot_whatever_changed_the_particle_set() {
-        for (despawn, respawn) in [(false, false), (true, false), (true, true)] {
-            let mut sim = Simulation::new(&Scene::from_ron(SMALL).unwrap(), 2).unwrap();
+        let large = SMALL.replace("spacing_m: 0.01,", "spacing_m: 0.001,");
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let cases = [(SMALL, false, false, 5), (SMALL, true, false, 5), (SMALL, true, true, 5)];
+        let large_cases = [(false, false, 5), (true, false, 5), (true, true, 5), (true, false, 11_000), (true, true, 11_000)];
+        for (text, despawn, respawn, at) in cases.into_iter().chain(large_cases.map(|(d, r, at)| (large.as_str(), d, r, at))) {
+            let mut sim = Simulation::new(&Scene::from_ron(text).unwrap(), 2).unwrap();
             let w = sim.world_mut();
             w.run_system_once(crate::neighbours::bin_particles).unwrap();
             {
@@ -127,7 +148,7 @@ mod tests {
                 }
             }
             let (gone, new) = if despawn {
-                let e = w.resource::<ParticleTable>().entity_of_query[5];
+                let e = w.resource::<ParticleTable>().entity_of_query[at];
                 let role = *w.get::<Role>(e).unwrap();
                 w.despawn(e);
                 let new = respawn.then(|| w.spawn(crate::components::ParticleBundle::at_rest(DVec2::new(-1.0, -1.0), role)).id());
@@ -137,7 +158,10 @@ mod tests {
             };
             let rows = w.query::<&Position>().iter(w).count();
             assert_eq!(rows, w.resource::<ParticleTable>().len() + respawn as usize - despawn as usize);
-            w.run_system_once(write_back).unwrap();
+            if text != SMALL {
+                assert_eq!(rows, 11_818 + respawn as usize - despawn as usize);
+            }
+            pool.install(|| w.run_system_once(write_back)).unwrap();
             let t = w.resource::<ParticleTable>();
             for s in 0..t.len() {
                 let Ok(e) = w.get_entity(t.entity[s]) else {
