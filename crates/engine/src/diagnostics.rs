@@ -115,13 +115,12 @@ pub fn advance_clock(
     }
 }
 
-/// Slots per task of the walk over the table here: a plain loop, a few flops per slot.
-const CHUNK: usize = 4096;
-
-/// The slots `0..len` in runs of [`CHUNK`], in parallel.
+/// The slots `0..len` in runs of [`crate::neighbours::PASS_RUN`] (the walk here is a plain
+/// loop, a few flops per slot), in parallel.
 fn chunks(len: usize) -> impl rayon::iter::IndexedParallelIterator<Item = std::ops::Range<usize>> {
+    use crate::neighbours::PASS_RUN;
     use rayon::prelude::*;
-    (0..len.div_ceil(CHUNK)).into_par_iter().map(move |c| c * CHUNK..((c + 1) * CHUNK).min(len))
+    (0..len.div_ceil(PASS_RUN)).into_par_iter().map(move |c| c * PASS_RUN..((c + 1) * PASS_RUN).min(len))
 }
 
 /// `n / n0` beyond which a fluid particle counts as crushed (a weakly compressible run stays

@@ -50,6 +50,12 @@ pub const BINNING_RUN: usize = 1 << 15;
 /// Fewest slots per task of the fit's passes: below twice this a scene is one task.
 pub const BINNING_MIN_RUN: usize = 1 << 12;
 
+/// Slots per task of the plain passes over the table (a loop of a few flops a slot, bound by
+/// memory: the pressure correction, the diagnostics' walk, the moves since binning, the
+/// write-back's floor): few enough tasks that their overhead is small against the work, and
+/// the paper dam break's 14,738 slots in four. Each pass's own measurement is where it is used.
+pub const PASS_RUN: usize = 1 << 12;
+
 /// Slots per task of the fit's passes for `n` slots on the current pool: one run per thread,
 /// within [`BINNING_MIN_RUN`] and [`BINNING_RUN`] (one run on one thread). The paper dam break
 /// (14,738 slots) is two runs on two threads: its fit 92-94 -> 54-58 us a binning (issue 17,
@@ -390,10 +396,9 @@ fn bin_at_resumed_positions(t: &mut ParticleTable, grid: &mut CellGrid, s: &mut 
 /// from where it was binned, for gravity of magnitude `g` in any direction: the largest
 /// `(|r - binned_at + dt u| + dt^2 g)^2` over the slots.
 fn foreseen_move_squared(pos: &[DVec2], vel: &[DVec2], binned_at: &[DVec2], dt: f64, g: f64) -> f64 {
-    const RUN: usize = 4096;
     let more = |a: f64, b: f64| if b > a { b } else { a };
-    pos.par_chunks(RUN)
-        .zip(vel.par_chunks(RUN).zip(binned_at.par_chunks(RUN)))
+    pos.par_chunks(PASS_RUN)
+        .zip(vel.par_chunks(PASS_RUN).zip(binned_at.par_chunks(PASS_RUN)))
         .map(|(xs, (us, bs))| {
             xs.iter().zip(us.iter().zip(bs)).fold(0.0, |m, (x, (u, b))| {
                 let d = (*x - *b + dt * *u).length() + dt * dt * g;
@@ -590,10 +595,9 @@ pub fn scan_row(pos: &[DVec2], i: usize, xi: DVec2, re2: f64, row: std::ops::Ran
 /// as long (22 against 10 us a call on the paper dam break's table at t = 0.1 s, one thread;
 /// issue 17).
 pub(crate) fn largest_move_squared(pos: &[DVec2], binned_at: &[DVec2]) -> f64 {
-    const RUN: usize = 4096;
     let more = |a: f64, b: f64| if b > a { b } else { a };
-    pos.par_chunks(RUN)
-        .zip(binned_at.par_chunks(RUN))
+    pos.par_chunks(PASS_RUN)
+        .zip(binned_at.par_chunks(PASS_RUN))
         .map(|(xs, bs)| {
             xs.iter().zip(bs).fold(0.0, |m, (x, b)| {
                 let d = *x - *b;

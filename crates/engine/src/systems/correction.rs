@@ -3,7 +3,7 @@
 //! particles' components.
 
 use crate::components::{FreeSurface, NumberDensity, Position, Pressure, Role, Velocity};
-use crate::neighbours::ParticleTable;
+use crate::neighbours::{PASS_RUN, ParticleTable};
 use crate::params::{MpsParams, SimClock};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
@@ -13,11 +13,11 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
     let dt = clock.dt;
     let k = -dt / params.rho0;
     let t = &mut *table;
-    // In runs of `RUN` slots, each a plain loop, as the other walks over the table: the four
-    // columns zipped slot by slot in rayon's own splitting took 26 us a step of the paper dam
-    // break on two threads against 16-17 us so (an instrumented run to 0.1 s; issue 17).
-    const RUN: usize = 4096;
-    let runs = t.pos.par_chunks_mut(RUN).zip(t.vel.par_chunks_mut(RUN)).zip(t.grad_p.par_chunks(RUN).zip(t.role.par_chunks(RUN)));
+    // In runs of `PASS_RUN` slots, each a plain loop, as the other walks over the table: the
+    // four columns zipped slot by slot in rayon's own splitting took 26 us a step of the paper
+    // dam break on two threads against 16-17 us so (an instrumented run to 0.1 s; issue 17).
+    let (pos, vel) = (t.pos.par_chunks_mut(PASS_RUN), t.vel.par_chunks_mut(PASS_RUN));
+    let runs = pos.zip(vel).zip(t.grad_p.par_chunks(PASS_RUN).zip(t.role.par_chunks(PASS_RUN)));
     runs.for_each(|((xs, us), (gs, roles))| {
         for (((x, u), g), role) in xs.iter_mut().zip(us.iter_mut()).zip(gs).zip(roles) {
             if *role == Role::Fluid {
@@ -46,23 +46,20 @@ pub fn write_back(
     let t = &*table;
     let mut first = 0;
     let mut in_order = true;
-    // A run of rows per task: the whole table split between the threads, not below 4,096 rows
-    // (the dam break's 14,738 in two on two threads).
-    let run = |rows: usize| rows.div_ceil(rayon::current_num_threads()).max(4096);
+    // A run of rows per task: the whole table split between the threads, not below `PASS_RUN`
+    // rows (the dam break's 14,738 in two on two threads).
+    let run = |rows: usize| rows.div_ceil(rayon::current_num_threads()).max(PASS_RUN);
     // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
     // setting five ticks per particle cost about as much as the copy itself.
     for (entities, mut x, mut u, mut p, mut n, mut fs) in particles.contiguous_iter_mut().expect("particle components are stored in tables") {
-        let rows = entities.len();
-        let Some(slots) = t.slot_of_query.get(first..first + rows) else {
+        let rows = first..first + entities.len();
+        // The same query rows at the binning: their slots and their entities.
+        let (Some(slots), Some(binned)) = (t.slot_of_query.get(rows.clone()), t.entity_of_query.get(rows.clone())) else {
             in_order = false;
             break;
         };
-        first += rows;
-        let r = run(rows);
-        let Some(binned) = t.entity_of_query.get(first - rows..first) else {
-            in_order = false;
-            break;
-        };
+        first = rows.end;
+        let r = run(entities.len());
         let columns = (
             (entities.par_chunks(r), binned.par_chunks(r)),
             slots.par_chunks(r),
