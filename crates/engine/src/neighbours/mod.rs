@@ -262,12 +262,21 @@ pub fn bin_particles(
         // One table (every shipped scene): the sort and the fill read its columns where they
         // are, so that the only copy out of the ECS is the entities' (`entity_of_query`, which
         // the write-back checks against). A copy of all five columns first was 2 % of the
-        // paper dam break's step on 2 threads ("ECS copy in", issue 17).
-        t.entity_of_query.clear();
-        t.entity_of_query.extend_from_slice(entity);
+        // paper dam break's step on 2 threads ("ECS copy in", issue 17). The copy runs on the
+        // second thread while the first sorts (the counting sort is serial); its own time is
+        // the ECS copy's.
         ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
+        let mut listed = std::mem::take(&mut t.entity_of_query);
+        let copy = move || {
+            let start = std::time::Instant::now();
+            listed.clear();
+            listed.extend_from_slice(entity);
+            (listed, start.elapsed().as_secs_f64())
+        };
         let columns = Columns { entity, role, level, pos, vel };
-        fill_table(t, grid, s, &columns, |l| l.0, |x| x.0, |u| u.0, lead);
+        let (listed, copy_s) = fill_table(t, grid, s, &columns, |l| l.0, |x| x.0, |u| u.0, lead, copy);
+        t.entity_of_query = listed;
+        ecs.copy_in_s += copy_s;
         return;
     }
     // Several tables: each column copied into one, as slices, in parallel when the scene is large.
@@ -310,7 +319,7 @@ pub fn bin_particles(
     ecs.copy_in_s += copy_start.elapsed().as_secs_f64();
     let mut copy = std::mem::take(&mut s.copy);
     let columns = Columns { entity: &copy.entity, role: &copy.role, level: &copy.level, pos: &copy.pos, vel: &copy.vel };
-    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, lead);
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, lead, || ());
     // The entities in query order go to the table as they are; the copy keeps the table's old
     // array to fill at the next binning.
     std::mem::swap(&mut t.entity_of_query, &mut copy.entity);
@@ -383,7 +392,7 @@ fn bin_at_resumed_positions(t: &mut ParticleTable, grid: &mut CellGrid, s: &mut 
         pos.extend(x.iter().map(|x| x.0));
     }
     let columns = Columns { entity: &entity, role: &role, level: &level, pos: at, vel: &vel };
-    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, None);
+    fill_table(t, grid, s, &columns, |l| *l, |x| *x, |u| *u, None, || ());
     t.entity_of_query = entity;
     s.rows_per_table.clear();
     s.rows_per_table.extend(tables.iter().map(|(e, ..)| e.len()));
@@ -430,9 +439,10 @@ pub const LEAD_FRACTION: f64 = 0.8;
 /// The binning proper: each entry's cell (`CellGrid::fit`), the counting sort and the fill of
 /// the table in cell order from `c` (`level`, `pos` and `vel` read through `lv`, `xv`, `uv`).
 /// With `lead` each entry is binned ahead of its position along its velocity ([`Lead`]);
-/// without, where it is.
+/// without, where it is. `beside` runs while the counting sort does (on another thread if
+/// there is one: the sort is serial), and its result is returned.
 #[allow(clippy::too_many_arguments, reason = "the columns and their readers")]
-fn fill_table<L: Sync, P: Sync, V: Sync>(
+fn fill_table<L: Sync, P: Sync, V: Sync, R: Send>(
     t: &mut ParticleTable,
     grid: &mut CellGrid,
     s: &mut SortScratch,
@@ -441,7 +451,8 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     xv: impl Fn(&P) -> DVec2 + Sync,
     uv: impl Fn(&V) -> DVec2 + Sync,
     lead: Option<Lead>,
-) {
+    beside: impl FnOnce() -> R + Send,
+) -> R {
     let n = c.entity.len();
     let mut at = std::mem::take(&mut s.lead_at);
     at.clear();
@@ -459,7 +470,8 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     } else {
         grid.fit(c.level, c.pos, &lv, &xv, &mut s.key, &mut s.coords);
     }
-    counting_sort(&s.key, grid.cells(), &mut grid.cell_start, &mut s.order);
+    let cells = grid.cells();
+    let (_, beside) = rayon::join(|| counting_sort(&s.key, cells, &mut grid.cell_start, &mut s.order), beside);
     grid.builds += 1;
     t.entity.resize(n, Entity::PLACEHOLDER);
     t.role.resize(n, Role::Ghost);
@@ -554,6 +566,7 @@ fn fill_table<L: Sync, P: Sync, V: Sync>(
     t.p.resize(n, 0.0);
     t.free_surface.resize(n, false);
     t.grad_p.resize(n, DVec2::ZERO);
+    beside
 }
 
 /// End of stage 2: bins again if the prediction moved a particle more than half the skin
@@ -877,7 +890,7 @@ mod tests {
         let (mut g1, mut g2) = (w.resource::<CellGrid>().clone(), w.resource::<CellGrid>().clone());
         sort_by_cell(&mut sorted, &mut g1, &mut SortScratch::default());
         let columns = Columns { entity: &entity, role: &role, level: &level, pos: &pos, vel: &vel };
-        fill_table(&mut filled, &mut g2, &mut SortScratch::default(), &columns, |l| *l, |x| *x, |u| *u, None);
+        fill_table(&mut filled, &mut g2, &mut SortScratch::default(), &columns, |l| *l, |x| *x, |u| *u, None, || ());
         assert_ne!(sorted.entity, t.entity, "the moves changed the order");
         assert_eq!(sorted.entity, filled.entity);
         assert_eq!(sorted.pos, filled.pos);
