@@ -6,7 +6,6 @@
 mod common;
 
 use mrmps_engine::Simulation;
-use mrmps_engine::components::{Position, Pressure, Velocity};
 
 fn state(name: &str, threads: usize, steps: u64) -> Vec<u64> {
     state_of(common::scene(name), threads, steps)
@@ -19,9 +18,8 @@ fn state_of(mut scene: mrmps_engine::scene::Scene, threads: usize, steps: u64) -
     for _ in 0..steps {
         sim.step().unwrap_or_else(|b| panic!("{b}"));
     }
-    let w = sim.world_mut();
-    let mut q = w.query::<(&Position, &Velocity, &Pressure)>();
-    q.iter(w).flat_map(|(p, v, pr)| [p.0.x, p.0.y, v.0.x, v.0.y, pr.0].map(f64::to_bits)).collect()
+    let rows = sim.particle_rows();
+    rows.iter().flat_map(|r| [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure].map(f64::to_bits)).collect()
 }
 
 #[test]

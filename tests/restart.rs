@@ -34,9 +34,13 @@ fn check_text(name: &str, text: &str, first: u64, total: u64) {
         before.step().unwrap();
     }
     let bytes = before.checkpoint(text);
+    let at_checkpoint = state(&mut before);
     drop(before);
     let (_, _, mut resumed) = Simulation::resume(&bytes, 1).unwrap();
     assert_eq!(resumed.steps(), first);
+    // Before any step, the resumed run reads what the checkpointed one did (the last step's
+    // pressure and number density come from the checkpoint, not from the table's start).
+    assert!(state(&mut resumed) == at_checkpoint, "{name}: the resumed run's rows before its first step differ from the checkpointed run's");
     for _ in first..total {
         resumed.step().unwrap();
     }

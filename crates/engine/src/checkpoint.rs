@@ -33,7 +33,7 @@
 //! still read.
 
 use crate::Simulation;
-use crate::components::{Density, FreeSurface, HeldTerms, Level, NumberDensity, Position, Pressure, Role, Velocity};
+use crate::components::{Density, HeldTerms, Level, Position, Role, Velocity};
 use crate::params::SimClock;
 use crate::probes::Probes;
 use crate::scene::{Binning, DensityModel, Scene, TimeStepping};
@@ -148,23 +148,24 @@ impl Simulation {
         for ch in &probes.channels {
             out.extend_from_slice(&(ch.next_profile as u64).to_le_bytes());
         }
-        // The particles straight from the components, one 51-byte record each, in the query
-        // order that `resume` writes them back in (as the held terms and densities below).
-        let world = self.world_mut();
-        let mut q = world.query::<(&Position, &Velocity, &Pressure, &NumberDensity, &FreeSurface, &Level, &Role)>();
+        // The particles, one 51-byte record each, in the query order that `resume` writes
+        // them back in (as the held terms and densities below): the state from the
+        // components, the last step's pressure, number density and flag from the table.
         let count_at = out.len();
         out.extend_from_slice(&0u64.to_le_bytes());
         let mut count = 0u64;
-        for (x, u, p, n, fs, l, r) in q.iter(world) {
+        for row in self.particle_rows() {
             let mut record = [0u8; 51];
-            for (k, v) in [x.0.x, x.0.y, u.0.x, u.0.y, p.0, n.0].into_iter().enumerate() {
+            let (x, u) = (row.position, row.velocity);
+            for (k, v) in [x.x, x.y, u.x, u.y, row.pressure, row.number_density].into_iter().enumerate() {
                 record[8 * k..8 * k + 8].copy_from_slice(&v.to_le_bytes());
             }
-            record[48..].copy_from_slice(&[u8::from(fs.0), l.0, r.code()]);
+            record[48..].copy_from_slice(&[u8::from(row.free_surface), row.level, row.role.code()]);
             out.extend_from_slice(&record);
             count += 1;
         }
         out[count_at..count_at + 8].copy_from_slice(&count.to_le_bytes());
+        let world = self.world_mut();
         for h in world.query::<&HeldTerms>().iter(world) {
             let c = h.correction;
             for v in [h.grad_p.x, h.grad_p.y, c.x_axis.x, c.x_axis.y, c.y_axis.x, c.y_axis.y] {
@@ -259,7 +260,16 @@ impl Simulation {
             }
             for _ in 0..n {
                 let v: Vec<f64> = (0..6).map(|_| r.f64()).collect::<Result<_, _>>()?;
-                held.push(HeldTerms { grad_p: DVec2::new(v[0], v[1]), correction: DMat2::from_cols(DVec2::new(v[2], v[3]), DVec2::new(v[4], v[5])) });
+                // The number density, pressure and flag of the last evaluation: a held
+                // particle's are its record's (what the table held for it at the checkpoint).
+                let (rec, fs, ..) = &state[held.len()];
+                held.push(HeldTerms {
+                    grad_p: DVec2::new(v[0], v[1]),
+                    correction: DMat2::from_cols(DVec2::new(v[2], v[3]), DVec2::new(v[4], v[5])),
+                    n: rec[5],
+                    p: rec[4],
+                    free_surface: *fs,
+                });
             }
         }
         let mut density = Vec::new();
@@ -284,17 +294,21 @@ impl Simulation {
             return Err("checkpoint has trailing bytes".into());
         }
         let world = sim.world_mut();
-        let mut q = world.query::<(&mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface, &Level, &Role)>();
-        for ((mut x, mut u, mut p, mut nd, mut f, l, ro), (v, fs, level, role)) in q.iter_mut(world).zip(state) {
+        let mut q = world.query::<(bevy_ecs::entity::Entity, &mut Position, &mut Velocity, &Level, &Role)>();
+        let mut entities = Vec::with_capacity(n);
+        let mut results = Vec::with_capacity(n);
+        for ((e, mut x, mut u, l, ro), (v, fs, level, role)) in q.iter_mut(world).zip(state) {
             if l.0 != level || ro.code() != role {
                 return Err("checkpoint does not match its scene (particle levels or roles differ)".into());
             }
             x.0 = DVec2::new(v[0], v[1]);
             u.0 = DVec2::new(v[2], v[3]);
-            p.0 = v[4];
-            nd.0 = v[5];
-            f.0 = fs;
+            entities.push(e);
+            results.push((v[5], v[4], fs));
         }
+        // The last step's number density, pressure and flag, where `particle_rows` reads them
+        // (the table, binned at the scene's start: the same particles in the same order).
+        world.resource_mut::<crate::neighbours::ParticleTable>().set_results_in_query_order(&entities, &results);
         for (mut h, v) in world.query::<&mut HeldTerms>().iter_mut(world).zip(held) {
             *h = v;
         }

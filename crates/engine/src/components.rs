@@ -1,6 +1,13 @@
 //! Per-particle components. Every particle is one entity with all of these; its [`Role`] and
 //! [`Level`] (and [`FictitiousLayout`]) are set at spawn and never change, so the archetype stays the same all run long
 //! (no markers added or removed per step).
+//!
+//! The components are the state a step starts from. What a step computes from it (the number
+//! density `n*`, the pressure and the free-surface flag) lives in the cell-sorted table
+//! ([`crate::neighbours::ParticleTable`]), where every later term reads it, and a program reads
+//! it per particle with [`crate::Simulation::particle_rows`] (copying it back into components
+//! at every step was a tenth of the paper dam break's serial part; issue 17). Only per-level
+//! time steps keep some of it between steps, in [`HeldTerms`].
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -14,18 +21,6 @@ pub struct Position(pub DVec2);
 #[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
 #[component(summary_tick)]
 pub struct Velocity(pub DVec2);
-
-/// Pressure from the equation of state, Pa (0 on free-surface particles).
-#[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
-pub struct Pressure(pub f64);
-
-/// Particle number density `n*` of the last step (paper Eq. 3), dimensionless.
-#[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
-pub struct NumberDensity(pub f64);
-
-/// Free-surface flag of the last step (paper Eq. 8).
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct FreeSurface(pub bool);
 
 /// Resolution level: 0 is the finest spacing `l0`. Multi-resolution scenes (issue 3) add
 /// coarser levels; a single-resolution scene has every particle on level 0.
@@ -149,19 +144,26 @@ pub struct Density(pub f64);
 
 /// What a particle keeps between the evaluations of its level with per-level time steps
 /// (`TimeStepping::PerLevel`; only those scenes' particles have it): its pressure gradient,
-/// Pa/m, applied again on the steps it does not evaluate, and its gradient-correction matrix,
-/// which its neighbours' pair terms use.
+/// Pa/m, applied again on the steps it does not evaluate, its gradient-correction matrix,
+/// which its neighbours' pair terms use, and the number density, pressure and free-surface
+/// flag of that evaluation, which its neighbours read on the steps it holds.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct HeldTerms {
     /// Pressure gradient of the last evaluation, Pa/m.
     pub grad_p: DVec2,
     /// Gradient-correction matrix of the last evaluation (identity where not corrected).
     pub correction: glam::DMat2,
+    /// Number density `n*` of the last evaluation.
+    pub n: f64,
+    /// Pressure of the last evaluation, Pa.
+    pub p: f64,
+    /// Free-surface flag of the last evaluation.
+    pub free_surface: bool,
 }
 
 impl Default for HeldTerms {
     fn default() -> Self {
-        Self { grad_p: DVec2::ZERO, correction: glam::DMat2::IDENTITY }
+        Self { grad_p: DVec2::ZERO, correction: glam::DMat2::IDENTITY, n: 0.0, p: 0.0, free_surface: false }
     }
 }
 
@@ -172,12 +174,6 @@ pub struct ParticleBundle {
     pub position: Position,
     /// Velocity, m/s.
     pub velocity: Velocity,
-    /// Pressure, Pa.
-    pub pressure: Pressure,
-    /// Number density.
-    pub number_density: NumberDensity,
-    /// Free-surface flag.
-    pub free_surface: FreeSurface,
     /// Resolution level.
     pub level: Level,
     /// How it is split into fictitious particles.
@@ -189,16 +185,7 @@ pub struct ParticleBundle {
 impl ParticleBundle {
     /// A particle at rest at `position` with `role`, on level 0.
     pub fn at_rest(position: DVec2, role: Role) -> Self {
-        Self {
-            position: Position(position),
-            velocity: Velocity(DVec2::ZERO),
-            pressure: Pressure(0.0),
-            number_density: NumberDensity(0.0),
-            free_surface: FreeSurface(false),
-            level: Level(0),
-            layout: FictitiousLayout::Square,
-            role,
-        }
+        Self { position: Position(position), velocity: Velocity(DVec2::ZERO), level: Level(0), layout: FictitiousLayout::Square, role }
     }
 }
 

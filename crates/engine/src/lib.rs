@@ -49,7 +49,7 @@ pub use sim::Simulation;
 /// `crates/example-plugins` is written with it.
 pub mod prelude {
     pub use crate::Simulation;
-    pub use crate::components::{Level, Position, Pressure, Role, Velocity};
+    pub use crate::components::{Level, Position, Role, Velocity};
     pub use crate::neighbours::ParticleTable;
     pub use crate::overrides::Override;
     pub use crate::params::{MpsParams, SimClock};

@@ -13,18 +13,19 @@ use crate::systems::rigid_motion::RigidBodies;
 use crate::timers::StageTimers;
 use bevy_ecs::prelude::*;
 
-/// One particle's state as the components hold it between steps.
+/// One particle as a program reads it between steps: its state (the components) and what the
+/// last step computed for it (the table's).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParticleRow {
     /// Position, m.
     pub position: glam::DVec2,
     /// Velocity, m/s.
     pub velocity: glam::DVec2,
-    /// Pressure, Pa.
+    /// Pressure of the last step, Pa (0 for a particle spawned since).
     pub pressure: f64,
-    /// Number density of the last step.
+    /// Number density of the last step (0 for a particle spawned since).
     pub number_density: f64,
-    /// Free-surface flag of the last step.
+    /// Free-surface flag of the last step (false for a particle spawned since).
     pub free_surface: bool,
     /// Resolution level.
     pub level: u8,
@@ -203,17 +204,21 @@ impl Simulation {
         self.world.resource::<Probes>()
     }
 
-    /// Every particle's state, in the world's (fixed) iteration order.
+    /// Every particle's state and the last step's number density, pressure and free-surface
+    /// flag, in the world's (fixed) iteration order.
     pub fn particle_rows(&mut self) -> Vec<ParticleRow> {
-        use crate::components::{FreeSurface, Level, NumberDensity, Position, Pressure, Role, Velocity};
-        let mut q = self.world.query::<(&Position, &Velocity, &Pressure, &NumberDensity, &FreeSurface, &Level, &Role)>();
+        use crate::components::{Level, Position, Role, Velocity};
+        let mut q = self.world.query::<(Entity, &Position, &Velocity, &Level, &Role)>();
+        let entities: Vec<Entity> = q.iter(&self.world).map(|(e, ..)| e).collect();
+        let results = self.world.resource::<ParticleTable>().results_in_query_order(&entities);
         q.iter(&self.world)
-            .map(|(x, u, p, n, fs, l, r)| ParticleRow {
+            .zip(results)
+            .map(|((_, x, u, l, r), (n, p, fs))| ParticleRow {
                 position: x.0,
                 velocity: u.0,
-                pressure: p.0,
-                number_density: n.0,
-                free_surface: fs.0,
+                pressure: p,
+                number_density: n,
+                free_surface: fs,
                 level: l.0,
                 role: *r,
             })

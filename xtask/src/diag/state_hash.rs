@@ -1,6 +1,6 @@
 //! Runs a scene for a number of steps and prints a hash of the particle state, to compare two
 //! builds or two thread counts bit for bit: `state_hash SCENE STEPS [THREADS]`.
-use mrmps_engine::{Simulation, components::*};
+use mrmps_engine::Simulation;
 use std::hash::{Hash, Hasher};
 pub fn main(args: &[String]) {
     let scene = super::scene(&args[1]);
@@ -10,11 +10,10 @@ pub fn main(args: &[String]) {
     for _ in 0..steps {
         sim.step().unwrap_or_else(|b| panic!("{b}"));
     }
-    let w = sim.world_mut();
-    let mut q = w.query::<(&Position, &Velocity, &Pressure)>();
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    for (p, v, pr) in q.iter(w) {
-        for x in [p.0.x, p.0.y, v.0.x, v.0.y, pr.0] {
+    // The pressure is the last step's, from the table (`particle_rows`).
+    for r in sim.particle_rows() {
+        for x in [r.position.x, r.position.y, r.velocity.x, r.velocity.y, r.pressure] {
             x.to_bits().hash(&mut h);
         }
     }

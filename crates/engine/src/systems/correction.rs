@@ -2,7 +2,7 @@
 //! `u^{n+1} = u* + u'`, `r^{n+1} = r* + dt u'`; then the step's results go back to the
 //! particles' components.
 
-use crate::components::{FreeSurface, NumberDensity, Position, Pressure, Role, Velocity};
+use crate::components::{Position, Role, Velocity};
 use crate::neighbours::{PASS_RUN, ParticleTable};
 use crate::params::{MpsParams, SimClock};
 use bevy_ecs::prelude::*;
@@ -29,17 +29,18 @@ pub fn pressure_correction(params: Res<MpsParams>, clock: Res<SimClock>, mut tab
     });
 }
 
-/// Writes the table back into the components (positions, velocities, pressure, number density,
-/// free-surface flag), table by table of the ECS storage: the `k`-th particle of the query is
-/// the one binned into slot `slot_of_query[k]` (the same order
+/// Writes the table's positions and velocities back into the components, the state the next
+/// step starts from (the step's number density, pressure and free-surface flag stay in the
+/// table: [`crate::Simulation::particle_rows`]), table by table of the ECS storage: the `k`-th
+/// particle of the query is the one binned into slot `slot_of_query[k]` (the same order
 /// [`crate::neighbours::bin_particles`] read them in). Each table of the storage is split
 /// between the threads in runs of rows; each run first checks that its particles are the ones
 /// binned there (its entities against `entity_of_query`), then gathers one column at a time: a
-/// row's five values gathered together queued their scattered loads behind each other (the
-/// paper dam break, one thread: 153-165 us a step that way, 80-92 us so).
+/// row's values gathered together queued their scattered loads behind each other (the paper
+/// dam break, one thread, five columns: 153-165 us a step that way, 80-92 us so).
 pub fn write_back(
     table: Res<ParticleTable>,
-    mut particles: Query<(Entity, &mut Position, &mut Velocity, &mut Pressure, &mut NumberDensity, &mut FreeSurface)>,
+    mut particles: Query<(Entity, &mut Position, &mut Velocity)>,
     mut ecs: ResMut<crate::timers::EcsCopyTimes>,
 ) {
     let start = std::time::Instant::now();
@@ -50,8 +51,8 @@ pub fn write_back(
     // rows (the dam break's 14,738 in two on two threads).
     let run = |rows: usize| rows.div_ceil(rayon::current_num_threads()).max(PASS_RUN);
     // Written past the change ticks: no system reads them (no `Changed` filter anywhere), and
-    // setting five ticks per particle cost about as much as the copy itself.
-    for (entities, mut x, mut u, mut p, mut n, mut fs) in particles.contiguous_iter_mut().expect("particle components are stored in tables") {
+    // setting the ticks per particle cost about as much as the copy itself.
+    for (entities, mut x, mut u) in particles.contiguous_iter_mut().expect("particle components are stored in tables") {
         let rows = first..first + entities.len();
         // The same query rows at the binning: their slots and their entities.
         let (Some(slots), Some(binned)) = (t.slot_of_query.get(rows.clone()), t.entity_of_query.get(rows.clone())) else {
@@ -65,9 +66,6 @@ pub fn write_back(
             slots.par_chunks(r),
             x.bypass_change_detection().par_chunks_mut(r),
             u.bypass_change_detection().par_chunks_mut(r),
-            p.bypass_change_detection().par_chunks_mut(r),
-            n.bypass_change_detection().par_chunks_mut(r),
-            fs.bypass_change_detection().par_chunks_mut(r),
         );
         // Each task first checks that its rows' particles are the ones binned there (else the
         // particle set changed within the step and its rows are left to the slow path below),
@@ -76,15 +74,12 @@ pub fn write_back(
         // passed are its binned particles', which the slow path would write the same.
         in_order = columns
             .into_par_iter()
-            .map(|((es, binned), s, x, u, p, n, fs)| {
+            .map(|((es, binned), s, x, u)| {
                 if es != binned {
                     return false;
                 }
                 gather(x, s, &t.pos, |x, v| x.0 = v);
                 gather(u, s, &t.vel, |u, v| u.0 = v);
-                gather(p, s, &t.p, |p, v| p.0 = v);
-                gather(n, s, &t.n, |n, v| n.0 = v);
-                gather(fs, s, &t.free_surface, |fs, v| fs.0 = v);
                 true
             })
             .reduce(|| true, |a, b| a & b);
@@ -95,8 +90,8 @@ pub fn write_back(
     if !in_order || first != t.len() {
         // Only if something changed the particle set within the step: slower but correct.
         for s in 0..t.len() {
-            if let Ok((_, mut x, mut u, mut p, mut n, mut fs)) = particles.get_mut(t.entity[s]) {
-                (x.0, u.0, p.0, n.0, fs.0) = (t.pos[s], t.vel[s], t.p[s], t.n[s], t.free_surface[s]);
+            if let Ok((_, mut x, mut u)) = particles.get_mut(t.entity[s]) {
+                (x.0, u.0) = (t.pos[s], t.vel[s]);
             }
         }
     }
@@ -168,13 +163,27 @@ mod tests {
                 let v = s as f64;
                 assert_eq!(e.get::<Position>().unwrap().0, DVec2::new(v, -v), "slot {s}");
                 assert_eq!(e.get::<Velocity>().unwrap().0, DVec2::new(2.0 * v, 1.0));
-                assert_eq!(e.get::<Pressure>().unwrap().0, 3.0 * v);
-                assert_eq!(e.get::<NumberDensity>().unwrap().0, 4.0 * v);
-                assert_eq!(e.get::<FreeSurface>().unwrap().0, s % 3 == 0);
+            }
+            // The last step's pressure, number density and flag as a program reads them: each
+            // particle's own slot's, whatever changed the particle set (a particle with no
+            // slot reads zeros).
+            let rows = sim.particle_rows();
+            let w = sim.world_mut();
+            let entities: Vec<Entity> = w.query::<(Entity, &Position)>().iter(w).map(|(e, _)| e).collect();
+            let t = w.resource::<ParticleTable>();
+            for (row, e) in rows.iter().zip(&entities) {
+                match t.entity.iter().position(|x| x == e) {
+                    Some(s) => {
+                        let v = s as f64;
+                        assert_eq!((row.pressure, row.number_density, row.free_surface), (3.0 * v, 4.0 * v, s % 3 == 0), "slot {s}");
+                        assert_eq!(row.position, DVec2::new(v, -v));
+                    }
+                    None => assert_eq!((row.pressure, row.number_density, row.free_surface, Some(*e)), (0.0, 0.0, false, new)),
+                }
             }
             // A particle spawned after the binning has no slot: it keeps what it was spawned with.
             if let Some(new) = new {
-                assert_eq!(w.get::<Position>(new).unwrap().0, DVec2::new(-1.0, -1.0));
+                assert_eq!(sim.world().get::<Position>(new).unwrap().0, DVec2::new(-1.0, -1.0));
             }
         }
     }

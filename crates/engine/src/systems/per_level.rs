@@ -19,7 +19,7 @@
 //! impulse form (the cycle's gradient at its first step) was tried and is stable there, but
 //! not on the landslide: docs/method-choices.md, "Why per-level time steps gain energy".
 
-use crate::components::{FreeSurface, HeldTerms, NumberDensity, Pressure};
+use crate::components::HeldTerms;
 use crate::neighbours::{ParticleTable, walk_in_binning_order};
 use bevy_ecs::prelude::*;
 use glam::DMat2;
@@ -28,42 +28,42 @@ use glam::DMat2;
 /// number density, pressure, free-surface flag, pressure gradient and correction matrix.
 /// Walks the query in the order [`crate::neighbours::bin_particles`] read it (as
 /// [`crate::systems::correction::write_back`] does), so that no particle is looked up.
-pub fn restore_held_terms(particles: Query<(Entity, &NumberDensity, &Pressure, &FreeSurface, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
+pub fn restore_held_terms(particles: Query<(Entity, &HeldTerms)>, mut table: ResMut<ParticleTable>) {
     let t = &mut *table;
     t.gradient_correction.resize(t.len(), DMat2::IDENTITY);
     let (slot_of_query, entity_of_query, entity) = (&t.slot_of_query, &t.entity_of_query, &t.entity);
     let (active, n_out, p_out, fs_out) = (&t.active, &mut t.n, &mut t.p, &mut t.free_surface);
     let (grad_out, corr_out) = (&mut t.grad_p, &mut t.gradient_correction);
-    let mut restore = |s: usize, (n, p, fs, held): (&NumberDensity, &Pressure, &FreeSurface, &HeldTerms)| {
+    let mut restore = |s: usize, held: &HeldTerms| {
         if !active[s] {
-            n_out[s] = n.0;
-            p_out[s] = p.0;
-            fs_out[s] = fs.0;
+            n_out[s] = held.n;
+            p_out[s] = held.p;
+            fs_out[s] = held.free_surface;
             grad_out[s] = held.grad_p;
             corr_out[s] = held.correction;
         }
     };
-    let rows = particles.iter().map(|(e, n, p, fs, held)| (e, (n, p, fs, held)));
-    if !walk_in_binning_order(slot_of_query, entity_of_query, rows, &mut restore) {
+    if !walk_in_binning_order(slot_of_query, entity_of_query, particles.iter(), &mut restore) {
         // Only if something changed the particle set within the step: slower but correct (a
         // slot whose particle is gone keeps this step's values; nothing writes them back).
         for (s, e) in entity.iter().enumerate().filter(|(s, _)| !active[*s]) {
-            if let Ok((_, n, p, fs, held)) = particles.get(*e) {
-                restore(s, (n, p, fs, held));
+            if let Ok((_, held)) = particles.get(*e) {
+                restore(s, held);
             }
         }
     }
 }
 
-/// End of stage 7: keeps the pressure gradient and correction matrix of every coarse slot that
-/// evaluated this step, for the steps that hold them (`n`, `P` and the flag go back to their
-/// components with the write-back). Walks the query in binning order, as the restore does.
+/// End of stage 7: keeps the pressure gradient, correction matrix, number density, pressure and
+/// free-surface flag of every coarse slot that evaluated this step, for the steps that hold
+/// them. Walks the query in binning order, as the restore does.
 pub fn store_held_terms(mut particles: Query<(Entity, &mut HeldTerms)>, table: Res<ParticleTable>) {
     let t = &*table;
     let store = |s: usize, mut held: Mut<HeldTerms>| {
         if t.level[s] > 0 && t.active[s] {
             held.grad_p = t.grad_p[s];
             held.correction = t.gradient_correction.get(s).copied().unwrap_or(DMat2::IDENTITY);
+            (held.n, held.p, held.free_surface) = (t.n[s], t.p[s], t.free_surface[s]);
         }
     };
     if !walk_in_binning_order(&t.slot_of_query, &t.entity_of_query, particles.iter_mut(), store) {
@@ -98,10 +98,10 @@ mod tests {
             let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 1).unwrap();
             let w = sim.world_mut();
             w.run_system_once(crate::neighbours::bin_particles).unwrap();
-            let mut q = w.query::<(Entity, &mut NumberDensity, &mut Pressure, &mut FreeSurface, &mut HeldTerms)>();
-            for (k, (_, mut n, mut p, mut fs, mut held)) in q.iter_mut(w).enumerate() {
+            let mut q = w.query::<(Entity, &mut HeldTerms)>();
+            for (k, (_, mut held)) in q.iter_mut(w).enumerate() {
                 let v = k as f64;
-                (n.0, p.0, fs.0, held.grad_p) = (v, 2.0 * v, k % 3 == 0, DVec2::new(3.0 * v, -v));
+                (held.n, held.p, held.free_surface, held.grad_p) = (v, 2.0 * v, k % 3 == 0, DVec2::new(3.0 * v, -v));
             }
             if spawn {
                 // In the particles' table, after them: the query walks one item more than was binned.
@@ -121,11 +121,11 @@ mod tests {
             w.run_system_once(restore_held_terms).unwrap();
             let t = w.resource::<ParticleTable>();
             for s in (0..t.len()).filter(|&s| Some(t.entity[s]) != gone) {
-                let e = w.entity(t.entity[s]);
-                assert_eq!(t.n[s], e.get::<NumberDensity>().unwrap().0, "slot {s}, spawn {spawn}, despawn {despawn}");
-                assert_eq!(t.p[s], e.get::<Pressure>().unwrap().0);
-                assert_eq!(t.free_surface[s], e.get::<FreeSurface>().unwrap().0);
-                assert_eq!(t.grad_p[s], e.get::<HeldTerms>().unwrap().grad_p);
+                let held = w.entity(t.entity[s]).get::<HeldTerms>().unwrap();
+                assert_eq!(t.n[s], held.n, "slot {s}, spawn {spawn}, despawn {despawn}");
+                assert_eq!(t.p[s], held.p);
+                assert_eq!(t.free_surface[s], held.free_surface);
+                assert_eq!(t.grad_p[s], held.grad_p);
             }
             // Storing: every coarse slot evaluated, with a gradient of its own (distinct from
             // the one restored), goes to its particle's held terms, the gone one passed over.
@@ -134,12 +134,15 @@ mod tests {
                 t.active = vec![true; len];
                 for s in 0..len {
                     t.grad_p[s] = DVec2::new(-7.0 * s as f64, 0.5);
+                    (t.n[s], t.p[s], t.free_surface[s]) = (-(s as f64), -2.0 * s as f64, s % 2 == 0);
                 }
             }
             w.run_system_once(store_held_terms).unwrap();
             let t = w.resource::<ParticleTable>();
             for s in (0..t.len()).filter(|&s| t.level[s] > 0 && Some(t.entity[s]) != gone) {
-                assert_eq!(w.entity(t.entity[s]).get::<HeldTerms>().unwrap().grad_p, t.grad_p[s], "slot {s}, spawn {spawn}, despawn {despawn}");
+                let held = w.entity(t.entity[s]).get::<HeldTerms>().unwrap();
+                assert_eq!(held.grad_p, t.grad_p[s], "slot {s}, spawn {spawn}, despawn {despawn}");
+                assert_eq!((held.n, held.p, held.free_surface), (t.n[s], t.p[s], t.free_surface[s]), "slot {s}");
             }
         }
     }
