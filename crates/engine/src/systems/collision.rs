@@ -115,17 +115,31 @@ fn velocity_changes(
     let (pos, vel, role, level) = (&t.pos, &t.vel, &t.role, &t.level);
     changes.par_iter_mut().zip(pairs.blocks.par_iter()).for_each(|(out, blk)| {
         out.clear();
-        for k in 0..BLOCK.min(t.len() - blk.first) {
+        let len = BLOCK.min(t.len() - blk.first);
+        // Whether slot `k`'s heaviest pair is too light (one level), or its nearest pair too far
+        // (between levels), for it to collide: then nothing to test.
+        let light = |k: usize| least.is_some_and(|least| blk.w_max.get(k).is_some_and(|w| *w < least));
+        let far = |k: usize| nearest.is_some_and(|bound| blk.near_min.get(k).is_some_and(|q| *q > bound));
+        // Most blocks have no slot that can collide: each passed over after one test of its
+        // heaviest (nearest) pairs, a loop without branches that the compiler runs several
+        // slots at a time (the slot by slot tests, with the role's first, took 17-30 us a step
+        // of the paper dam break on two threads, its walls and fluid alternating along the
+        // cell order against the branch predictor; issue 17). The same slots are passed over.
+        if let Some(least) = least
+            && let Some(w_max) = blk.w_max.get(..len)
+            && !w_max.iter().fold(false, |any, w| any | !(*w < least))
+        {
+            return;
+        }
+        if let Some(bound) = nearest
+            && let Some(near) = blk.near_min.get(..len)
+            && !near.iter().fold(false, |any, q| any | !(*q > bound))
+        {
+            return;
+        }
+        for k in 0..len {
             let i = blk.first + k;
-            if role[i] != Role::Fluid {
-                continue;
-            }
-            // No pair of the slot as close as that: nothing to test (one level).
-            if least.is_some_and(|least| blk.w_max.get(k).is_some_and(|w| *w < least)) {
-                continue;
-            }
-            // No pair of the slot near enough (between levels).
-            if nearest.is_some_and(|bound| blk.near_min.get(k).is_some_and(|q| *q > bound)) {
+            if light(k) || far(k) || role[i] != Role::Fluid {
                 continue;
             }
             let si = p.spacing(level[i]);
@@ -283,6 +297,45 @@ mod tests {
         velocity_changes(&p, c, &pairs, &t, Some(least), None, &mut filtered);
         assert!(change_of(&all, i).length() > 0.0, "the moved slot collides");
         assert_eq!(bits(&all), bits(&filtered));
+    }
+
+    /// The weight prefilter passes over whole blocks whose slots' heaviest pairs are all below
+    /// the bound and tests the others, with the same changes as no filter: SMALL's block at a
+    /// tenth of its spacing (47 blocks of the pair list) after five steps, one particle put at
+    /// 0.4 l0 from a neighbour (binned there, its pair list made again) and sent at it.
+    #[test]
+    fn blocks_passed_over_whole_change_nothing() {
+        use bevy_ecs::system::RunSystemOnce;
+        let text = with_collisions(SMALL).replace("spacing_m: 0.01,", "spacing_m: 0.001,");
+        let mut sim = Simulation::new(&Scene::from_ron(&text).unwrap(), 2).unwrap();
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        let p = sim.params();
+        let c = p.collision.unwrap();
+        let w = sim.world_mut();
+        let (i, j) = {
+            let (pairs, mut t) = (std::mem::take(&mut *w.resource_mut::<PairList>()), w.resource_mut::<ParticleTable>());
+            let i = (0..t.len()).find(|&i| t.role[i] == Role::Fluid && t.pos[i].y > 0.05).unwrap();
+            let j = pairs.of(i).0.iter().map(|&j| j as usize).find(|&j| t.role[j] == Role::Fluid).unwrap();
+            let x = t.pos[j] + (t.pos[i] - t.pos[j]).normalize() * 0.4 * p.l0;
+            (t.pos[i], t.binned_at[i]) = (x, x);
+            (i, j)
+        };
+        w.run_system_once(crate::systems::number_density::number_density_eq3).unwrap();
+        let pairs = std::mem::take(&mut *w.resource_mut::<PairList>());
+        let mut t = std::mem::take(&mut *w.resource_mut::<ParticleTable>());
+        t.vel[i] = t.vel[j] + (t.pos[j] - t.pos[i]).normalize();
+        let least = least_weight(&p, c.distance_ratio, drift(&t));
+        let (mut all, mut filtered) = (Vec::new(), Vec::new());
+        velocity_changes(&p, c, &pairs, &t, None, None, &mut all);
+        velocity_changes(&p, c, &pairs, &t, Some(least), None, &mut filtered);
+        assert!(change_of(&all, i).length() > 0.0, "the sent particle collides");
+        assert_eq!(bits(&all), bits(&filtered));
+        let whole = |b: &crate::neighbours::PairBlock| b.w_max.iter().all(|w| *w < least);
+        assert!(!whole(&pairs.blocks[i / BLOCK]), "its block is tested");
+        let passed = pairs.blocks.iter().filter(|b| whole(b)).count();
+        assert!(passed > pairs.blocks.len() / 2, "{passed} of {} blocks passed over", pairs.blocks.len());
     }
 
     #[test]
