@@ -127,13 +127,13 @@ fn velocity_changes(
         // cell order against the branch predictor; issue 17). The same slots are passed over.
         if let Some(least) = least
             && let Some(w_max) = blk.w_max.get(..len)
-            && !w_max.iter().fold(false, |any, w| any | !(*w < least))
+            && w_max.iter().fold(true, |all, w| all & (*w < least))
         {
             return;
         }
         if let Some(bound) = nearest
             && let Some(near) = blk.near_min.get(..len)
-            && !near.iter().fold(false, |any, q| any | !(*q > bound))
+            && near.iter().fold(true, |all, q| all & (*q > bound))
         {
             return;
         }
