@@ -209,20 +209,18 @@ impl Simulation {
     pub fn particle_rows(&mut self) -> Vec<ParticleRow> {
         use crate::components::{Level, Position, Role, Velocity};
         let mut q = self.world.query::<(Entity, &Position, &Velocity, &Level, &Role)>();
-        let entities: Vec<Entity> = q.iter(&self.world).map(|(e, ..)| e).collect();
-        let results = self.world.resource::<ParticleTable>().results_in_query_order(&entities);
-        q.iter(&self.world)
-            .zip(results)
-            .map(|((_, x, u, l, r), (n, p, fs))| ParticleRow {
-                position: x.0,
-                velocity: u.0,
-                pressure: p,
-                number_density: n,
-                free_surface: fs,
-                level: l.0,
-                role: *r,
+        let (entities, mut rows): (Vec<Entity>, Vec<ParticleRow>) = q
+            .iter(&self.world)
+            .map(|(e, x, u, l, r)| {
+                let row = ParticleRow { position: x.0, velocity: u.0, pressure: 0.0, number_density: 0.0, free_surface: false, level: l.0, role: *r };
+                (e, row)
             })
-            .collect()
+            .unzip();
+        let results = self.world.resource::<ParticleTable>().results_in_query_order(&entities);
+        for (row, (n, p, fs)) in rows.iter_mut().zip(results) {
+            (row.number_density, row.pressure, row.free_surface) = (n, p, fs);
+        }
+        rows
     }
 
     /// The world, to read particles and resources.

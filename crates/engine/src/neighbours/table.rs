@@ -90,35 +90,31 @@ impl ParticleTable {
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }
-}
 
-impl ParticleTable {
-    /// The number density, pressure and free-surface flag of the last evaluation of each of
-    /// `entities` (a query's particles, in its order): from the slots the binning gave them if
-    /// the query is the one binned, else looked up by entity; `(0, 0, false)` for a particle
-    /// that has no slot (spawned since).
-    pub fn results_in_query_order(&self, entities: &[Entity]) -> Vec<(f64, f64, bool)> {
-        let of = |s: usize| {
-            (self.n.get(s).copied().unwrap_or(0.0), self.p.get(s).copied().unwrap_or(0.0), self.free_surface.get(s).copied().unwrap_or(false))
-        };
+    /// The slot of each of `entities` (a query's particles, in its order): the binning's if the
+    /// query is the one binned, else looked up by entity; `None` for a particle that has no
+    /// slot (spawned since).
+    fn slots_in_query_order(&self, entities: &[Entity]) -> Vec<Option<usize>> {
         if self.entity_of_query == entities && self.slot_of_query.len() == entities.len() {
-            return self.slot_of_query.iter().map(|&s| of(s as usize)).collect();
+            return self.slot_of_query.iter().map(|&s| Some(s as usize)).collect();
         }
         let slot: std::collections::HashMap<Entity, usize> = self.entity.iter().enumerate().map(|(s, e)| (*e, s)).collect();
-        entities.iter().map(|e| slot.get(e).map_or((0.0, 0.0, false), |&s| of(s))).collect()
+        entities.iter().map(|e| slot.get(e).copied()).collect()
+    }
+
+    /// The number density, pressure and free-surface flag of the last evaluation of each of
+    /// `entities` (a query's particles, in its order), from its slot
+    /// (`slots_in_query_order`); `(0, 0, false)` for a particle that has no slot.
+    pub fn results_in_query_order(&self, entities: &[Entity]) -> Vec<(f64, f64, bool)> {
+        let of = |s: usize| Some((*self.n.get(s)?, *self.p.get(s)?, *self.free_surface.get(s)?));
+        self.slots_in_query_order(entities).into_iter().map(|s| s.and_then(of).unwrap_or((0.0, 0.0, false))).collect()
     }
 
     /// Sets the number density, pressure and free-surface flag of each of `entities` (a query's
     /// particles, in its order) in its slot, as [`ParticleTable::results_in_query_order`] finds
     /// it (a particle with no slot is passed over): a resumed run's values from its checkpoint.
     pub(crate) fn set_results_in_query_order(&mut self, entities: &[Entity], results: &[(f64, f64, bool)]) {
-        let slots: Vec<Option<usize>> = if self.entity_of_query == entities && self.slot_of_query.len() == entities.len() {
-            self.slot_of_query.iter().map(|&s| Some(s as usize)).collect()
-        } else {
-            let slot: std::collections::HashMap<Entity, usize> = self.entity.iter().enumerate().map(|(s, e)| (*e, s)).collect();
-            entities.iter().map(|e| slot.get(e).copied()).collect()
-        };
-        for (s, &(n, p, fs)) in slots.into_iter().zip(results) {
+        for (s, &(n, p, fs)) in self.slots_in_query_order(entities).into_iter().zip(results) {
             if let Some(s) = s.filter(|&s| s < self.n.len() && s < self.p.len() && s < self.free_surface.len()) {
                 (self.n[s], self.p[s], self.free_surface[s]) = (n, p, fs);
             }

@@ -1,6 +1,6 @@
 //! Correction and integration (paper sec. 2.3, step 3): `u' = -dt/rho0 grad(P)`,
-//! `u^{n+1} = u* + u'`, `r^{n+1} = r* + dt u'`; then the step's results go back to the
-//! particles' components.
+//! `u^{n+1} = u* + u'`, `r^{n+1} = r* + dt u'`; then the positions and velocities go back to
+//! the particles' components.
 
 use crate::components::{Position, Role, Velocity};
 use crate::neighbours::{PASS_RUN, ParticleTable};
