@@ -237,14 +237,24 @@ impl CellGrid {
     /// scans.
     #[inline]
     pub fn any_in_block(&self, level: usize, p: DVec2, reach: u32) -> bool {
+        self.any_in_box(level, p, p, reach)
+    }
+
+    /// Whether any slot of `level` is binned in the cells within `reach` cells of the level's
+    /// cells that hold the box from `lo` to `hi` (`lo <= hi` componentwise): the union of the
+    /// blocks of [`CellGrid::any_in_block`] of every point of the box (the lattice cell of a
+    /// coordinate grows with it), so that a false answer stands for all of them.
+    #[inline]
+    pub fn any_in_box(&self, level: usize, lo: DVec2, hi: DVec2, reach: u32) -> bool {
         let g = &self.levels[level];
-        // The block around `p`'s own cell, in window coordinates; none of it in the window
-        // (a point far from the level's particles): nothing there.
-        let (cx, cy) = g.lattice_coords(p);
-        let (cx, cy) = (cx as i64 - g.offset.0 as i64, cy as i64 - g.offset.1 as i64);
+        // The block around the box's cells, in window coordinates; none of it in the window
+        // (a box far from the level's particles): nothing there.
+        let ((ax, ay), (bx, by)) = (g.lattice_coords(lo), g.lattice_coords(hi));
+        let (ax, ay) = (ax as i64 - g.offset.0 as i64, ay as i64 - g.offset.1 as i64);
+        let (bx, by) = (bx as i64 - g.offset.0 as i64, by as i64 - g.offset.1 as i64);
         let r = reach as i64;
-        let (x0, x1) = ((cx - r).max(0), (cx + r).min(g.nx as i64 - 1));
-        let (y0, y1) = ((cy - r).max(0), (cy + r).min(g.ny as i64 - 1));
+        let (x0, x1) = ((ax - r).max(0), (bx + r).min(g.nx as i64 - 1));
+        let (y0, y1) = ((ay - r).max(0), (by + r).min(g.ny as i64 - 1));
         if x0 > x1 || y0 > y1 {
             return false;
         }
@@ -446,6 +456,60 @@ mod tests {
                 assert_eq!(whole_cells(q, last), cast(q, last), "q = {q:e} ({:#x}), last = {last}", q.to_bits());
             }
         }
+    }
+
+    #[test]
+    fn a_box_holds_a_slot_exactly_when_the_blocks_of_its_cells_do() {
+        // `any_in_box` against a brute-force look at every slot's lattice cell, for boxes of
+        // every size (points among them, whose answer is `any_in_block`'s) and three reaches,
+        // on each of three levels' summed-area tables.
+        let domain = Domain {
+            min: DVec2::ZERO,
+            max: DVec2::new(1.0, 0.5),
+            slope: None,
+            slope_sin_cos: None,
+            inner_width: 1.0,
+            wall_height: 0.5,
+            wall_tolerance: 0.01,
+        };
+        let (level, pos) = scatter(3_000);
+        let mut grid = CellGrid::for_domain(&domain, &[0.004, 0.008, 0.016]);
+        let (mut keys, mut coords, mut order) = (Vec::new(), Vec::new(), Vec::new());
+        grid.fit(&level, &pos, &|l: &u8| *l, &|x: &DVec2| *x, &mut keys, &mut coords);
+        counting_sort(&keys, grid.cells(), &mut grid.cell_start, &mut order);
+        grid.build_counts();
+        let (_, corners) = scatter(600);
+        let (mut held, mut empty) = (0, 0);
+        for (k, pair) in corners.chunks(2).enumerate() {
+            // Every third box a point, every third a narrow strip.
+            let (a, b) = (
+                pair[0],
+                if k % 3 == 0 {
+                    pair[0]
+                } else if k % 3 == 1 {
+                    DVec2::new(pair[1].x, pair[0].y)
+                } else {
+                    pair[1]
+                },
+            );
+            let (lo, hi) = (a.min(b), a.max(b));
+            for l in 0..3 {
+                let g = grid.levels[l];
+                let (c0, c1) = (g.lattice_coords(lo), g.lattice_coords(hi));
+                for reach in [0u32, 1, 3] {
+                    let truth = pos.iter().zip(&level).any(|(x, &xl)| {
+                        let c = g.lattice_coords(*x);
+                        xl as usize == l && c.0 + reach >= c0.0 && c.0 <= c1.0 + reach && c.1 + reach >= c0.1 && c.1 <= c1.1 + reach
+                    });
+                    assert_eq!(grid.any_in_box(l, lo, hi, reach), truth, "box {lo} - {hi}, level {l}, reach {reach}");
+                    if lo == hi {
+                        assert_eq!(grid.any_in_block(l, lo, reach), truth);
+                    }
+                    (held, empty) = (held + truth as usize, empty + !truth as usize);
+                }
+            }
+        }
+        assert!(held > 100 && empty > 100, "{held} boxes hold slots, {empty} none");
     }
 
     #[test]

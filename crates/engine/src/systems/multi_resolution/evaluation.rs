@@ -428,6 +428,12 @@ pub fn gather_layouts(particles: Query<(Entity, &FictitiousLayout)>, mut table: 
     }
 }
 
+/// Slots per run of the split decisions' test of a whole run ([`Scan::block_far_from_finer`]):
+/// consecutive slots are a strip of one level's cell rows, and a block's 256 span the width of
+/// a level's window (the extended tank's far field: 20 m), so short runs, a metre or two
+/// wide there, are the ones that lie clear of the finer levels.
+pub(super) const FAR_RUN: usize = 32;
+
 /// Number density of every fluid and wall particle with the multi-resolution pair terms, and
 /// the step's pair list with the gradient factors.
 pub fn number_density_mr(
@@ -462,15 +468,23 @@ pub fn number_density_mr(
     // Who is split, and how: one pass over the slots (it reads positions only).
     let decisions = t.scale_level.par_chunks_mut(BLOCK).zip(t.split_weight.par_chunks_mut(BLOCK)).zip(t.blend_base.par_chunks_mut(BLOCK));
     decisions.zip(t.own_scale.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (((scale_out, weight_out), base_out), own_out))| {
+        let mut far = false;
         for k in 0..scale_out.len() {
             let i = b * BLOCK + k;
             let l = level[i];
+            if k % FAR_RUN == 0 {
+                // A run of coarse slots far from every finer particle: none split (what
+                // `decide` gives each of them, found once for the run).
+                far = scan.block_far_from_finer(i..(i + FAR_RUN).min(b * BLOCK + scale_out.len()));
+            }
             // The finest level is never split (what `decide` gives it, without its set-up:
             // most slots are fine ones).
             (scale_out[k], weight_out[k], base_out[k]) = if role[i].is_ghost() {
                 (l, 1.0, l)
             } else if l == 0 {
                 (0, 0.0, 0)
+            } else if far {
+                (l, 0.0, l)
             } else {
                 scan.decide(i)
             };

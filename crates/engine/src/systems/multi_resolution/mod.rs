@@ -355,6 +355,75 @@ mod tests {
     }
 
     #[test]
+    fn runs_of_coarse_slots_far_from_finer_ones_are_given_what_decide_gives() {
+        // A long coarse region beside a narrow fine one: the split decisions' runs that lie
+        // clear of every finer particle are passed over whole (`Scan::block_far_from_finer`),
+        // and every coarse slot, passed over or not, has the decision `Scan::decide` gives it
+        // (split ones near the interface among them). Fails if a run near a finer particle
+        // is passed over (its split or blended slots would read unsplit).
+        for alpha in [2u32, 4] {
+            let text = format!(
+                r#"Scene(
+                    name: "long_coarse",
+                    numerics: (spacing_m: 0.01, kernel_ratio: 2.0, free_surface_beta: 0.99, courant: 0.5,
+                               sound_speed_m_s: 10.0, gravity_m_s2: (0.0, -9.81), density_kg_m3: 1000.0),
+                    end_time_s: 0.1,
+                    tank: (width_m: 2.4, height_m: 0.6),
+                    levels: [(spacing_ratio: {alpha})],
+                    fluid: [
+                        (min_m: (0.0, 0.0), max_m: (0.24, 0.6)),
+                        (min_m: (0.24, 0.0), max_m: (2.4, 0.6), level: 1),
+                    ],
+                )"#
+            );
+            let scene = Scene::from_ron(&text).unwrap();
+            scene.validate().unwrap();
+            let mut sim = Simulation::new(&scene, 1).unwrap();
+            sim.step().unwrap();
+            let world = sim.world_mut();
+            world.run_system_once(crate::neighbours::bin_particles).unwrap();
+            world.run_system_once(gather_layouts).unwrap();
+            world.run_system_once(number_density_mr).unwrap();
+            let p = *world.resource::<MpsParams>();
+            let (grid, selfs, t) = (world.resource::<CellGrid>(), world.resource::<SelfTerms>(), world.resource::<ParticleTable>());
+            let margin = SKIN * p.re;
+            let scan = Scan {
+                p,
+                ratio: p.re / p.l0,
+                margin,
+                ghat: DVec2::ZERO,
+                hydrostatic: false,
+                grid,
+                pos: &t.pos,
+                cell: &t.cell,
+                binned: &t.binned_at,
+                role: &t.role,
+                level: &t.level,
+                layout: &t.layout,
+                selfs,
+                scales: route_scales(&p, grid, margin),
+            };
+            let coarse = |i: usize| t.level[i] > 0 && !t.role[i].is_ghost();
+            let (mut runs, mut passed, mut split) = (0, 0, 0);
+            for start in (0..t.len()).step_by(evaluation::FAR_RUN) {
+                let run = start..(start + evaluation::FAR_RUN).min(t.len());
+                if !run.clone().any(coarse) {
+                    continue;
+                }
+                runs += 1;
+                passed += scan.block_far_from_finer(run) as usize;
+            }
+            for i in (0..t.len()).filter(|&i| coarse(i)) {
+                let (lf, lambda, base) = scan.decide(i);
+                assert_eq!((t.scale_level[i], t.split_weight[i].to_bits(), t.blend_base[i]), (lf, lambda.to_bits(), base), "alpha {alpha}, slot {i}");
+                split += (lambda > 0.0) as usize;
+            }
+            println!("alpha {alpha}: {passed} of {runs} runs of coarse slots passed over, {split} coarse slots split or blended");
+            assert!(passed > 0 && passed < runs && split > 20, "alpha {alpha}: {passed} of {runs} runs, {split} split");
+        }
+    }
+
+    #[test]
     fn hydrostatic_fictitious_pressures_run_with_every_gradient_form() {
         // still_water_mr.ron (hydrostatic fictitious pressures, the symmetric form with the
         // coarse correction: both hydrostatic parts kept) with the forms that keep one part

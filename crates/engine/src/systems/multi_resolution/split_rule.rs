@@ -66,6 +66,39 @@ impl Scan<'_> {
         (lf as u8, lambda, base as u8)
     }
 
+    /// Whether no non-ghost slot of a coarse level among `slots` has a finer particle within
+    /// the reach of [`Scan::decide`]'s search, so that each would be given `(own level, 0,
+    /// own level)`: one look-up in each finer level's summed-area table for the box of the
+    /// slots' binned positions (a block of 256 consecutive slots is one level's, in a few
+    /// neighbouring cell rows), instead of one per slot and finer level. Most coarse particles
+    /// are far from every finer one (the extended tank's far field); there the per-slot
+    /// look-ups were an eighth of the number density (`diag run_for tank:10:3`). False when
+    /// every coarse particle is split (`CoarseSplit::Always`) or any slot is near.
+    pub(super) fn block_far_from_finer(&self, slots: std::ops::Range<usize>) -> bool {
+        if self.p.coarse_split == CoarseSplit::Always {
+            return false;
+        }
+        let (mut lo, mut hi, mut top) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY), 0usize);
+        for i in slots {
+            if self.level[i] > 0 && !self.role[i].is_ghost() {
+                (lo, hi, top) = (lo.min(self.binned[i]), hi.max(self.binned[i]), top.max(self.level[i] as usize));
+            }
+        }
+        // Each finer level, with the widest block any of the slots' levels searches it in.
+        (0..top).all(|lj| {
+            let cells = (lj + 1..=top).map(|li| self.search_cells(li, lj)).max().unwrap_or(0);
+            !self.grid.any_in_box(lj, lo, hi, cells)
+        })
+    }
+
+    /// Cells of level `lj`'s grid that [`Scan::decide`] searches around a slot of level `li`.
+    fn search_cells(&self, li: usize, lj: usize) -> u32 {
+        let (si, sj) = (self.p.spacing(li as u8), self.p.spacing(lj as u8));
+        let blend = if self.p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
+        let split_r = (self.ratio * si).max(self.ratio * sj + FictitiousLayout::widest_extent(si, sj));
+        ((split_r + blend + self.margin) / self.grid.levels[lj].cell).ceil() as u32
+    }
+
     /// Collects in `active` every non-ghost slot of the levels from 1 to `k`'s own that lies
     /// within the reach of its own-scale pair terms from slot `k` (`re_j + (s_k - s_j)/sqrt 2`): the
     /// unsplit particles that have `k`, evaluated at another scale, among their neighbours.
