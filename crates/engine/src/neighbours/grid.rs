@@ -438,6 +438,19 @@ mod tests {
             .unzip()
     }
 
+    /// A 1 m x 0.5 m box without a slope, for the grids of these tests.
+    fn unit_domain() -> Domain {
+        Domain {
+            min: DVec2::ZERO,
+            max: DVec2::new(1.0, 0.5),
+            slope: None,
+            slope_sin_cos: None,
+            inner_width: 1.0,
+            wall_height: 0.5,
+            wall_tolerance: 0.01,
+        }
+    }
+
     /// The lattice coordinate in float operations is the saturating cast's, bit for bit: on
     /// whole numbers and their neighbours either side, halves (where rounding to the nearest
     /// goes up or to even), values past the last cell, below zero, signed zeros, NaN and the
@@ -463,15 +476,7 @@ mod tests {
         // `any_in_box` against a brute-force look at every slot's lattice cell, for boxes of
         // every size (points among them, whose answer is `any_in_block`'s) and three reaches,
         // on each of three levels' summed-area tables.
-        let domain = Domain {
-            min: DVec2::ZERO,
-            max: DVec2::new(1.0, 0.5),
-            slope: None,
-            slope_sin_cos: None,
-            inner_width: 1.0,
-            wall_height: 0.5,
-            wall_tolerance: 0.01,
-        };
+        let domain = unit_domain();
         let (level, pos) = scatter(3_000);
         let mut grid = CellGrid::for_domain(&domain, &[0.004, 0.008, 0.016]);
         let (mut keys, mut coords, mut order) = (Vec::new(), Vec::new(), Vec::new());
@@ -517,15 +522,7 @@ mod tests {
         // Below and above `BINNING_RUN` (in runs merged in parallel wherever the test's pool
         // has two or more threads, as on CI): every level's window is exactly the box of its
         // slots' lattice cells, and every key is the slot's cell in that window.
-        let domain = Domain {
-            min: DVec2::ZERO,
-            max: DVec2::new(1.0, 0.5),
-            slope: None,
-            slope_sin_cos: None,
-            inner_width: 1.0,
-            wall_height: 0.5,
-            wall_tolerance: 0.01,
-        };
+        let domain = unit_domain();
         // Three levels, and one: inside the domain (a window away from the lattice's edges),
         // and with points outside it (and a NaN) that clamp to its edge cells.
         let three = &[0.004, 0.008, 0.016][..];

@@ -114,6 +114,28 @@ mod tests {
         s
     }
 
+    /// The pair scan of the step's table, as `number_density_mr` builds it, without the
+    /// hydrostatic terms.
+    fn scan_of<'a>(p: MpsParams, grid: &'a CellGrid, selfs: &'a SelfTerms, t: &'a ParticleTable) -> Scan<'a> {
+        let margin = SKIN * p.re;
+        Scan {
+            p,
+            ratio: p.re / p.l0,
+            margin,
+            ghat: DVec2::ZERO,
+            hydrostatic: false,
+            grid,
+            pos: &t.pos,
+            cell: &t.cell,
+            binned: &t.binned_at,
+            role: &t.role,
+            level: &t.level,
+            layout: &t.layout,
+            selfs,
+            scales: route_scales(&p, grid, margin),
+        }
+    }
+
     /// Slots of fluid particles with `y` in [0.2, 0.4] (away from the bottom and the surface)
     /// and `|x - 0.48| < band`.
     fn band(t: &ParticleTable, band: f64) -> Vec<usize> {
@@ -301,23 +323,7 @@ mod tests {
             let p = *world.resource::<MpsParams>();
             let (grid, selfs, t, pairs) =
                 (world.resource::<CellGrid>(), world.resource::<SelfTerms>(), world.resource::<ParticleTable>(), world.resource::<PairList>());
-            let margin = SKIN * p.re;
-            let scan = Scan {
-                p,
-                ratio: p.re / p.l0,
-                margin,
-                ghat: DVec2::ZERO,
-                hydrostatic: false,
-                grid,
-                pos: &t.pos,
-                cell: &t.cell,
-                binned: &t.binned_at,
-                role: &t.role,
-                level: &t.level,
-                layout: &t.layout,
-                selfs,
-                scales: route_scales(&p, grid, margin),
-            };
+            let scan = scan_of(p, grid, selfs, t);
             let corrected = p.gradient_correction != GradientCorrection::Off;
             let (mut checked, mut single) = (0, 0);
             for i in (0..t.len()).filter(|&i| !t.role[i].is_ghost() && t.own_scale[i]) {
@@ -386,23 +392,7 @@ mod tests {
             world.run_system_once(number_density_mr).unwrap();
             let p = *world.resource::<MpsParams>();
             let (grid, selfs, t) = (world.resource::<CellGrid>(), world.resource::<SelfTerms>(), world.resource::<ParticleTable>());
-            let margin = SKIN * p.re;
-            let scan = Scan {
-                p,
-                ratio: p.re / p.l0,
-                margin,
-                ghat: DVec2::ZERO,
-                hydrostatic: false,
-                grid,
-                pos: &t.pos,
-                cell: &t.cell,
-                binned: &t.binned_at,
-                role: &t.role,
-                level: &t.level,
-                layout: &t.layout,
-                selfs,
-                scales: route_scales(&p, grid, margin),
-            };
+            let scan = scan_of(p, grid, selfs, t);
             let coarse = |i: usize| t.level[i] > 0 && !t.role[i].is_ghost();
             let (mut runs, mut passed, mut split) = (0, 0, 0);
             for start in (0..t.len()).step_by(evaluation::FAR_RUN) {

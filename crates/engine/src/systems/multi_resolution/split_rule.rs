@@ -15,18 +15,14 @@ impl Scan<'_> {
     /// jumps back when it comes close enough to be split. `Blended` looks one spacing further
     /// and blends the two routes over that band (weight 1: split, 0: not split).
     pub(super) fn decide(&self, i: usize) -> (u8, f64, u8) {
-        let (p, pos, grid, ratio, margin) = (&self.p, self.pos, self.grid, self.ratio, self.margin);
+        let (p, pos, grid, margin) = (&self.p, self.pos, self.grid, self.margin);
         let (li, xi, bi) = (self.level[i] as usize, pos[i], self.binned[i]);
-        let si = p.spacing(li as u8);
-        let blend = if p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
+        let blend = self.blend_band(li);
         let finest_to_search = if p.coarse_split == CoarseSplit::Always { 0 } else { li };
         // Split radius towards level lj, and the squared distance to its nearest particle
         // among those within `reach` (exact beyond the split radius; nearer than it, only
         // known to be nearer: fully split whatever the exact distance).
-        let split_radius = |lj: usize| {
-            let sj = p.spacing(lj as u8);
-            (ratio * si).max(ratio * sj + FictitiousLayout::widest_extent(si, sj))
-        };
+        let split_radius = |lj: usize| self.split_radius(li, lj);
         let nearest2 = |lj: usize, reach: f64, split_r: f64| {
             let cells = ((reach + margin) / grid.levels[lj].cell).ceil() as u32;
             // Most coarse particles have no finer one anywhere near: four look-ups say so.
@@ -69,8 +65,8 @@ impl Scan<'_> {
     /// Whether no non-ghost slot of a coarse level among `slots` has a finer particle within
     /// the reach of [`Scan::decide`]'s search, so that each would be given `(own level, 0,
     /// own level)`: one look-up in each finer level's summed-area table for the box of the
-    /// slots' binned positions (a block of 256 consecutive slots is one level's, in a few
-    /// neighbouring cell rows), instead of one per slot and finer level. Most coarse particles
+    /// slots' binned positions (a run of consecutive slots lies on one level's few neighbouring
+    /// cell rows), instead of one per slot and finer level. Most coarse particles
     /// are far from every finer one (the extended tank's far field); there the per-slot
     /// look-ups were an eighth of the number density (`diag run_for tank:10:3`). False when
     /// every coarse particle is split (`CoarseSplit::Always`) or any slot is near.
@@ -91,12 +87,24 @@ impl Scan<'_> {
         })
     }
 
-    /// Cells of level `lj`'s grid that [`Scan::decide`] searches around a slot of level `li`.
+    /// Cells of level `lj`'s grid that [`Scan::decide`] searches around a slot of level `li`
+    /// (its first search, the widest: the split radius and the blend band).
     fn search_cells(&self, li: usize, lj: usize) -> u32 {
+        ((self.split_radius(li, lj) + self.blend_band(li) + self.margin) / self.grid.levels[lj].cell).ceil() as u32
+    }
+
+    /// The split radius of a level-`li` particle towards level `lj`: its own kernel radius, or
+    /// the distance at which a level-`lj` particle reaches one of its fictitious particles at
+    /// `lj`'s scale, whichever is larger ([`Scan::decide`]).
+    fn split_radius(&self, li: usize, lj: usize) -> f64 {
         let (si, sj) = (self.p.spacing(li as u8), self.p.spacing(lj as u8));
-        let blend = if self.p.coarse_split == CoarseSplit::Blended { si } else { 0.0 };
-        let split_r = (self.ratio * si).max(self.ratio * sj + FictitiousLayout::widest_extent(si, sj));
-        ((split_r + blend + self.margin) / self.grid.levels[lj].cell).ceil() as u32
+        (self.ratio * si).max(self.ratio * sj + FictitiousLayout::widest_extent(si, sj))
+    }
+
+    /// How far beyond the split radius a level-`li` particle is blended (`CoarseSplit::Blended`:
+    /// one of its spacings), m.
+    fn blend_band(&self, li: usize) -> f64 {
+        if self.p.coarse_split == CoarseSplit::Blended { self.p.spacing(li as u8) } else { 0.0 }
     }
 
     /// Collects in `active` every non-ghost slot of the levels from 1 to `k`'s own that lies
